@@ -1,0 +1,59 @@
+// ScGeom: the geometry of one sphere contact, as YADE's Ig2 functors produce it, and the two
+// Ig2 functors healdem needs. Notation of MODEL.md "Contact geometry": particle i, partner j
+// (a sphere or a wall), n from j to i.
+#pragma once
+#include <cmath>
+
+#include "../core/Math.hpp"
+#include "../core/Wall.hpp"
+
+namespace healdem {
+
+struct ScGeom {
+    Real delta;        // overlap δ [mm]; the pair touches only while δ > 0
+    Vector3r normal;   // unit normal n, from j to i
+    Real armI, armJ;   // contact arms a'_i = a_i - δ/2, a'_j (0 for a wall) [mm]
+    Real a12;          // 2 a_i a_j / (a_i + a_j); 2 a_i against a wall [mm]
+    Real deltaDot;     // δ̇ = -n·v_ij, positive while approaching [mm/µs]
+    Vector3r vt;       // tangential relative surface velocity v_t [mm/µs]
+};
+
+// Relative surface velocity split into δ̇ and v_t (Herbst & Luding 2008 eqs. 3-4).
+inline void setRelativeVelocity(ScGeom& g, const Vector3r& vij) {
+    const Real vn = g.normal.dot(vij);
+    g.deltaDot = -vn;
+    g.vt = vij - vn * g.normal;
+}
+
+struct Ig2_Sphere_Sphere_ScGeom {
+    // rij = r_i - r_j (the caller applies any periodic shift). Returns false if |rij| = 0.
+    static bool go(const Vector3r& rij, Real ai, Real aj, const Vector3r& vi, const Vector3r& vj,
+                   const Vector3r& wi, const Vector3r& wj, ScGeom& g) {
+        const Real dist = rij.norm();
+        if (!(dist > 0)) return false;
+        g.delta = ai + aj - dist;  // Herbst & Luding 2008 eq. 1
+        g.normal = rij / dist;
+        g.armI = ai - g.delta / 2;
+        g.armJ = aj - g.delta / 2;
+        g.a12 = 2 * ai * aj / (ai + aj);
+        setRelativeVelocity(g, vi - vj + g.armI * g.normal.cross(wi) + g.armJ * g.normal.cross(wj));
+        return true;
+    }
+};
+
+struct Ig2_Wall_Sphere_ScGeom {
+    // The wall is a sphere of infinite radius: no arm and no rotation on its side.
+    static void go(const Wall& w, const Vector3r& ri, Real ai, const Vector3r& vi,
+                   const Vector3r& wi, ScGeom& g) {
+        g.normal = w.inwardNormal();
+        g.delta = ai - (ri[w.axis] - w.position) * g.normal[w.axis];
+        g.armI = ai - g.delta / 2;
+        g.armJ = 0;
+        g.a12 = 2 * ai;
+        Vector3r vij = vi + g.armI * g.normal.cross(wi);
+        vij[w.axis] -= w.velocity;
+        setRelativeVelocity(g, vij);
+    }
+};
+
+}  // namespace healdem

@@ -1,0 +1,40 @@
+// A contact of the paper's material driven directly through Law2 (the production kernel):
+// overlap, rates and normal are set by hand, the history persists between calls.
+#pragma once
+#include "dem/HealMat.hpp"
+#include "dem/Ip2_HealMat_HealMat_HealPhys.hpp"
+#include "dem/Law2_ScGeom_HealPhys_Luding.hpp"
+
+namespace healdem::test {
+
+struct LawHarness {
+    HealMat mat;
+    Real radius = 0.005;
+    Real kc = 1;
+    Real dt = 5e-6;
+    HealPhys phys;
+    HealHistory hist;
+    ScGeom geom{};
+
+    explicit LawHarness(HealMat m = HealMat(), Real a12 = 0.005) : mat(m), kc(m.kc) {
+        phys = Ip2_HealMat_HealMat_HealPhys::go(mat, mat, a12);
+        geom.normal = Vector3r(0, 0, 1);
+        geom.vt = Vector3r::Zero();
+        geom.deltaDot = 0;
+        geom.a12 = a12;
+    }
+    // Independent values from the paper's definitions (not from HealPhys).
+    Real deltaF() const { return mat.phi_f * geom.a12; }
+    Real deltaStar() const { return mat.k2 / (mat.k2 - mat.k1) * deltaF(); }
+
+    LudingForce at(Real delta, Real deltaDot = 0, Vector3r vt = Vector3r::Zero()) {
+        geom.delta = delta;
+        geom.deltaDot = deltaDot;
+        geom.vt = vt;
+        LudingForce f;
+        Law2_ScGeom_HealPhys_Luding::go(geom, phys, kc, dt, hist, f);
+        return f;
+    }
+};
+
+}  // namespace healdem::test

@@ -1,0 +1,9 @@
+"""Run the tests against the package just built (build/python) unless HEALDEM_TEST_INSTALLED=1."""
+import os
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+BUILD = ROOT / "build" / "python"
+if os.environ.get("HEALDEM_TEST_INSTALLED") != "1" and (BUILD / "healdem").is_dir():
+    sys.path.insert(0, str(BUILD))

@@ -24,12 +24,14 @@ def installed_module_path():
     return pathlib.Path(out.stdout.strip())
 
 
-def test_debian_python_imports_the_freshly_installed_module():
-    path = installed_module_path()
-    assert "dist-packages" in str(path)
-    built = next((ROOT / "build" / "python" / "healdem").glob("_healdem*.so"), None)
-    if built is not None:
-        assert digest(path) == digest(built), "installed module is stale: run cmake --install build"
+def test_debian_python_imports_the_freshly_installed_package():
+    installed = installed_module_path().parent
+    assert "dist-packages" in str(installed)
+    built = ROOT / "build" / "python" / "healdem"
+    for f in built.glob("*"):
+        if f.is_file():
+            twin = installed / f.name
+            assert twin.exists() and digest(twin) == digest(f), f"installed {f.name} is stale: run cmake --install build"
 
 
 def test_yade_script_imports_healdem():

@@ -22,10 +22,11 @@ find_package(pybind11 CONFIG REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 # The C++ core (YADE's layout: pkg/core, pkg/common, pkg/dem).
-add_library(healdem_core STATIC
-  pkg/core/Wall.cpp
-  pkg/dem/HealMat.cpp
-  pkg/dem/LawTester.cpp)
+file(GLOB HEALDEM_CORE_SOURCES CONFIGURE_DEPENDS
+  ${CMAKE_CURRENT_SOURCE_DIR}/pkg/core/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/pkg/common/*.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/pkg/dem/*.cpp)
+add_library(healdem_core STATIC ${HEALDEM_CORE_SOURCES})
 target_include_directories(healdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pkg)
 target_link_libraries(healdem_core PUBLIC Eigen3::Eigen)
 

@@ -92,7 +92,13 @@ Keyword construction sets all given attributes, then validates them together.)do
                 HealMat o;
                 for (auto item : kw) {
                     const std::string key = py::str(item.first);
-                    const Real v = item.second.cast<Real>();
+                    Real v;
+                    try {
+                        v = item.second.cast<Real>();
+                    } catch (const py::cast_error&) {
+                        throw py::type_error("HealMat(): " + key + " = " + std::string(py::repr(item.second)) +
+                                             " is invalid: must be a number");
+                    }
                     if (key == "density") o.density = v;
                     else if (key == "k1") o.k1 = v;
                     else if (key == "k2") o.k2 = v;
@@ -201,9 +207,10 @@ sphere's position); velocities are backward differences; omega_i, omega_j (N,3) 
                 return toDict(t.collide(v, wi, wj, gap, maxSteps));
             },
             py::arg("v_rel"), py::arg("omega_i") = Vector3r::Zero(), py::arg("omega_j") = Vector3r::Zero(),
-            py::arg("gap") = 0.0, py::arg("max_steps") = 10000000,
+            py::arg("gap") = 0.0, py::arg("max_steps") = 1000000,
             R"doc(Free collision from a gap [mm] along z (a wall: its normal) with relative velocity
-v_rel [mm/µs], until the bodies separate after touching or max_steps.)doc")
+v_rel [mm/µs] (relative to a wall's own velocity), until the bodies separate after touching
+or max_steps (every step is recorded: about 200 bytes a step).)doc")
         .def("reset", &LawTester::reset)
         .def_property("kc_i", &LawTester::kcI, &LawTester::setKcI, "particle i's current kc [mg/µs²]")
         .def_property("kc_j", &LawTester::kcJ, &LawTester::setKcJ, "particle j's current kc [mg/µs²]")

@@ -9,17 +9,13 @@
 #include <algorithm>
 #include <cmath>
 
+#include "Effects.hpp"
 #include "HealPhys.hpp"
 #include "ScGeom.hpp"
 
 namespace healdem {
 
-struct AllEffects {
-    static constexpr bool adhesion = true;             // some k'c > 0
-    static constexpr bool friction = true;             // tangential spring/dashpot with μ > 0
-    static constexpr bool normalViscosity = true;      // γn > 0
-    static constexpr bool tangentialViscosity = true;  // γt > 0
-};
+using AllEffects = EffectSet<true, true, true, true>;  // the general kernel
 
 // Which piece of the normal force law produced f_hys this step (MODEL.md "Normal force").
 enum class Branch : int {

@@ -1,5 +1,6 @@
 #include "LawTester.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -7,6 +8,7 @@
 #include "../common/Leapfrog.hpp"
 #include "../core/Validate.hpp"
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
+#include "TimeStep.hpp"
 
 namespace healdem {
 
@@ -60,6 +62,7 @@ void LawTester::init(Real dt) {
     kcI_ = matI_.kc;
     phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, 2 * aI_)
                   : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, 2 * aI_ * aJ_ / (aI_ + aJ_));
+    checkDt();
     reset();
 }
 
@@ -90,6 +93,21 @@ Real LawTester::contactKc() const { return wall_ ? wall_->kc : healdem::contactK
 
 Vector3r LawTester::relativePosition() const { return wall_ ? xI_ : Vector3r(xI_ - xJ_); }
 
+Vector3r LawTester::relativeVelocity() const {
+    Vector3r v = vI_ - vJ_;
+    if (wall_) v[wall_->axis] -= wall_->velocity;
+    return v;
+}
+
+void LawTester::checkDt() const {
+    const Real m12 = wall_ ? massI_ : massI_ * massJ_ / (massI_ + massJ_);
+    const Real gn = std::max(matI_.gamma_n, matJ_.gamma_n);
+    const TimeStepInfo info = estimateTimeStep({{"k2", std::max(matI_.k2, matJ_.k2), m12, gn},
+                                                {"the contact's kc (adhesive branch)", contactKc(), m12, gn},
+                                                {"kt with rotation", std::max(matI_.kt, matJ_.kt), m12 * 2 / 7, 0}});
+    checkTimeStep(dt_, info, false, {});
+}
+
 LudingForce LawTester::step(LawRecord& rec, ScGeom& g) {
     if (wall_) {
         wall_->validate();  // the user may have edited it through wall()
@@ -97,10 +115,10 @@ LudingForce LawTester::step(LawRecord& rec, ScGeom& g) {
     } else if (!Ig2_Sphere_Sphere_ScGeom::go(xI_ - xJ_, aI_, aJ_, vI_, vJ_, wI_, wJ_, g)) {
         throw std::invalid_argument("relative position = (0, 0, 0) is invalid: the sphere centres coincide");
     }
-    // A new contact gets its constants from the Ip2 functor, as in the interaction loop.
-    if (!touching_ && g.delta > 0)
-        phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, g.a12)
-                      : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, g.a12);
+    // Constants from the Ip2 functor every step, as the interaction loop does: a wall's μ (like
+    // its kc) acts on existing contacts as soon as it is changed.
+    phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, g.a12)
+                  : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, g.a12);
     LudingForce f;
     touching_ = Law2_ScGeom_HealPhys_Luding::go(g, phys_, contactKc(), dt_, history_, f);
     rec.append(time_, g, f, history_, relativePosition(), relativeVelocity());
@@ -123,6 +141,7 @@ LawRecord LawTester::drive(const std::vector<Vector3r>& relPos, const std::vecto
     for (std::size_t k = 0; k < relPos.size(); ++k)
         requireFinite("relative position row " + std::to_string(k), relPos[k]);
 
+    checkDt();
     LawRecord rec;
     ScGeom g;
     for (std::size_t k = 0; k < relPos.size(); ++k) {
@@ -150,6 +169,7 @@ LawRecord LawTester::collide(const Vector3r& vRel, const Vector3r& omegaI, const
     if (maxSteps < 1) invalid("max_steps", static_cast<Real>(maxSteps), ">= 1");
     if (wall_ && omegaJ.squaredNorm() > 0) throw std::invalid_argument("omega_j: a wall does not rotate; pass zero");
 
+    checkDt();
     const Real clock = time_;
     reset();
     time_ = clock;
@@ -160,6 +180,7 @@ LawRecord LawTester::collide(const Vector3r& vRel, const Vector3r& omegaI, const
         xI_[wall_->axis] = wall_->position;
         xI_ += (aI_ + gap) * n;
         vI_ = vRel;
+        vI_[wall_->axis] += wall_->velocity;  // vRel is relative to the (moving) wall
     } else {
         // Centre-of-mass frame along z.
         xI_ = Vector3r(0, 0, aI_ + aJ_ + gap) * (massJ_ / (massI_ + massJ_));

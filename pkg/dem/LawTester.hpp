@@ -39,7 +39,7 @@ public:
                     const std::vector<Vector3r>& omegaJ);
 
     // Free motion: i starts at gap + a_i + a_j (or gap + a_i from the wall) along the normal axis
-    // with relative velocity vRel and spins omegaI, omegaJ, and both bodies move under the contact
+    // with relative velocity vRel (relative to the wall's velocity for a wall) and spins omegaI, omegaJ, and both bodies move under the contact
     // forces alone (the wall with its prescribed velocity) until they separate after touching,
     // or maxSteps. The run continues the tester's clock but restarts its bodies and history.
     LawRecord collide(const Vector3r& vRel, const Vector3r& omegaI, const Vector3r& omegaJ, Real gap,
@@ -66,13 +66,14 @@ public:
     Real massI() const { return massI_; }
     Real massJ() const { return massJ_; }  // 0 for a wall (infinite mass)
     Real contactKc() const;                // the k'c the law uses now
-    Vector3r relativeVelocity() const { return vI_ - vJ_; }  // of the centres (half step)
+    Vector3r relativeVelocity() const;  // of the centres, v_i - v_j or v_i - v_wall (half step)
     Vector3r relativePosition() const;                       // r_i - r_j, or r_i for a wall
     Vector3r omegaI() const { return wI_; }
     Vector3r omegaJ() const { return wJ_; }
 
 private:
     void init(Real dt);
+    void checkDt() const;  // refuses a dt above the leapfrog stability bound of this pair
     // Geometry, force and record for the current state; returns the force on i.
     LudingForce step(LawRecord& rec, ScGeom& g);
 

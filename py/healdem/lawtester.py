@@ -46,10 +46,18 @@ class LawTester(_healdem.LawTester):
             raise ValueError(f"delta[{k}] = {delta[k]} is invalid: must be a finite number")
         n = self.normal_axis()
         radius_i = self.radius_i
+        # δ must leave the centres apart (a sphere's centre in front of the wall).
+        reach = radius_i if self.has_wall else radius_i + self.radius_j
+        if np.any(delta >= reach):
+            k = int(np.flatnonzero(delta >= reach)[0])
+            raise ValueError(f"delta[{k}] = {delta[k]} is invalid: must be < {reach} "
+                             f"({'the radius' if self.has_wall else 'the sum of the radii'})")
         if self.has_wall:
-            origin = np.zeros(3)
-            origin[self.wall.axis] = self.wall.position
-            rel_pos = origin + np.outer(radius_i - delta, n)
+            # The wall moves with its own velocity during the path: follow it.
+            plane = self.wall.position + self.wall.velocity * self.dt * np.arange(delta.size)
+            rel_pos = np.zeros((delta.size, 3))
+            rel_pos[:, self.wall.axis] = plane
+            rel_pos += np.outer(radius_i - delta, n)
         else:
             rel_pos = np.outer(radius_i + self.radius_j - delta, n)
         omega_i = None
@@ -68,11 +76,12 @@ class LawTester(_healdem.LawTester):
             omega_i = np.cross(du, n) / (self.dt * arm[:, None])
         return self.drive(rel_pos, omega_i=omega_i)
 
-    def restitution(self, speed: float, gap: float = 0.0, max_steps: int = 10_000_000) -> tuple[float, dict]:
+    def restitution(self, speed: float, gap: float = 0.0, max_steps: int = 1_000_000) -> tuple[float, dict]:
         """Head-on collision at approach speed ``speed`` [mm/µs] along the normal.
 
-        Returns (e, record), e = -v_n(after) / v_n(before) of the centres' relative velocity,
-        0 if the bodies did not separate within ``max_steps``.
+        Returns (e, record), e = -v_n(after) / v_n(before) of the relative velocity of the
+        centres (against a wall: relative to the wall), 0 if the bodies did not separate within
+        ``max_steps`` (they stay bound by adhesion).
         """
         if not (np.isfinite(speed) and speed > 0):
             raise ValueError(f"speed = {speed} is invalid: must be a finite number > 0")

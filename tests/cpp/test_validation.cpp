@@ -76,10 +76,10 @@ TEST(Validation, InvalidWallsAreRefused) {
     };
     refuse([](Wall& w) { w.axis = 3; }, "Wall.axis", "3");
     refuse([](Wall& w) { w.side = 0; }, "Wall.side", "0");
-    refuse([](Wall& w) { w.mu = -1; }, "Wall.mu", "-1");
-    refuse([](Wall& w) { w.kc = kNaN; }, "Wall.kc", "nan");
-    refuse([](Wall& w) { w.position = kInf; }, "Wall.position", "inf");
-    refuse([](Wall& w) { w.velocity = kNaN; }, "Wall.velocity", "nan");
+    refuse([](Wall& w) { w.mu = -1; }, "Wall z- mu", "-1");
+    refuse([](Wall& w) { w.kc = kNaN; }, "Wall z- kc", "nan");
+    refuse([](Wall& w) { w.position = kInf; }, "Wall z- position", "inf");
+    refuse([](Wall& w) { w.velocity = kNaN; }, "Wall z- velocity", "nan");
 }
 
 TEST(Validation, LawTesterRefusesBadInput) {

@@ -101,6 +101,32 @@ def test_invalid_material_is_refused_by_name(kwargs, name):
     assert getattr(mat, key) == getattr(healdem.HealMat(), key)  # left as it was
 
 
+def test_non_numbers_are_type_errors_naming_the_attribute():
+    with pytest.raises(TypeError, match=r"k1 = 'a' is invalid: must be a number"):
+        healdem.HealMat(k1="a")
+
+
+def test_time_step_above_the_stability_bound_is_refused():
+    mat = healdem.HealMat()
+    with pytest.raises(ValueError, match=r"dt = 0.001 is above the stability bound .* set by k2"):
+        healdem.LawTester(mat, mat, dt=1e-3)
+    t = healdem.LawTester(mat, mat, dt=2e-5)  # fine for k2 ...
+    t.kc_i = t.kc_j = 1e4  # ... not for a very strong adhesive branch
+    with pytest.raises(ValueError, match=r"stability bound .*adhesive branch"):
+        t.drive_overlap([1e-5])
+
+
+def test_wall_friction_edit_acts_on_the_existing_contact():
+    mat = healdem.HealMat(gamma_n=0.0, gamma_t=0.0)
+    t = healdem.LawTester(mat, healdem.Wall(mu=0.0))
+    shear = np.c_[np.linspace(0, 3e-4, 50), np.zeros(50)]  # kt u beyond 0.5 k1 δ
+    rec = t.drive_overlap(np.full(50, 1e-4), tangential=shear)
+    assert np.abs(rec["ft"]).max() == 0
+    t.wall.mu = 0.5
+    rec = t.drive_overlap(np.full(50, 1e-4), tangential=shear)
+    assert np.linalg.norm(rec["ft"][-1]) == pytest.approx(0.5 * mat.k1 * 1e-4, rel=1e-12)
+
+
 def test_unknown_material_attribute_is_a_type_error():
     with pytest.raises(TypeError, match="'kSH'.*valid: density"):
         healdem.HealMat(kSH=5.0)
@@ -109,10 +135,10 @@ def test_unknown_material_attribute_is_a_type_error():
 def test_invalid_wall_and_tester_input():
     with pytest.raises(ValueError, match=r"Wall.axis = 4"):
         healdem.Wall(axis=4)
-    with pytest.raises(ValueError, match=r"Wall.kc = -1"):
+    with pytest.raises(ValueError, match=r"Wall z- kc = -1"):
         healdem.Wall(kc=-1.0)
     wall = healdem.Wall()
-    with pytest.raises(ValueError, match=r"Wall.mu = nan"):
+    with pytest.raises(ValueError, match=r"Wall z- mu = nan"):
         wall.mu = float("nan")
     mat = healdem.HealMat()
     with pytest.raises(ValueError, match=r"dt = -1"):
@@ -126,6 +152,10 @@ def test_invalid_wall_and_tester_input():
         t.drive_overlap([0.0, 1e-5, float("nan")])
     with pytest.raises(ValueError, match=r"tangential: got shape"):
         t.drive_overlap([0.0, 1e-5], tangential=np.zeros((3, 2)))
+    with pytest.raises(ValueError, match=r"delta\[1\] = 0.011 is invalid: must be < 0.01"):
+        t.drive_overlap([0.0, 0.011])
+    with pytest.raises(ValueError, match=r"delta\[0\] = 0.006 is invalid: must be < 0.005 \(the radius\)"):
+        healdem.LawTester(mat, wall).drive_overlap([0.006])
     with pytest.raises(ValueError, match=r"speed = -1"):
         t.restitution(-1.0)
     with pytest.raises(ValueError, match=r"kc_i = -3"):

@@ -1,0 +1,41 @@
+// The candidate pairs of the neighbour list and the history of each (δmax, and ξ only when the
+// scene has friction), as arrays indexed by pair. Pairs are kept sorted by (i, j) with i < j:
+// a rebuild merges the old and new sorted lists so that history carries over, and the fixed
+// order makes every per-particle sum independent of how often the list is rebuilt.
+#pragma once
+#include <cstdint>
+#include <vector>
+
+#include "Math.hpp"
+
+namespace healdem {
+
+struct Pair {
+    std::int32_t i, j;       // i < j
+    std::int8_t shift[3];    // periodic image of j: r_ij = r_i - r_j + shift ⊙ L
+    bool operator<(const Pair& o) const { return i < o.i || (i == o.i && j < o.j); }
+    bool samePair(const Pair& o) const { return i == o.i && j == o.j; }
+};
+
+struct ContactStore {
+    std::vector<Pair> pairs;
+    std::vector<Real> deltaMax;      // 0 for a pair not touching
+    std::vector<Vector3r> xi;        // empty unless tangential history is kept
+    bool tangential = false;         // keep ξ (the scene has friction)
+
+    // Per-particle adjacency (CSR) into `pairs`, in increasing pair index: used to gather
+    // per-pair forces in a fixed order when several threads compute them.
+    std::vector<std::int32_t> adjStart, adjPair;
+
+    std::size_t size() const { return pairs.size(); }
+    void setTangential(bool on) {
+        tangential = on;
+        xi.assign(on ? pairs.size() : 0, Vector3r::Zero());
+    }
+    // Replace the pair list by `fresh` (sorted), carrying history of pairs present in both.
+    void merge(std::vector<Pair> fresh);
+    void buildAdjacency(std::size_t nParticles);
+    std::size_t touching() const;  // pairs with history, i.e. in contact after the last step
+};
+
+}  // namespace healdem

@@ -1,0 +1,26 @@
+// Engine: one entry of the scene's engine list (YADE's vocabulary), run once per step in order.
+#pragma once
+#include <string>
+
+namespace healdem {
+
+class Scene;
+class StateWriter;
+class StateReader;
+struct Effects;
+
+class Engine {
+public:
+    virtual ~Engine() = default;
+    virtual std::string name() const = 0;
+    // Effects this engine brings into the scene (background damping, adhesion from healing).
+    virtual void declare(Effects&) const {}
+    // Called when a run starts (after the scene has been validated): derive what the step needs.
+    virtual void start(Scene&) {}
+    virtual void action(Scene& scene) = 0;
+    // Parameters and state, for state files (pkg/core/StateFile.hpp).
+    virtual void save(StateWriter&) const {}
+    virtual void load(StateReader&) {}
+};
+
+}  // namespace healdem

@@ -1,0 +1,79 @@
+// Scene: particles, materials, walls, the optional periodic cell, the contact store and the
+// engine list; `run` executes the engine list step after step in C++.
+#pragma once
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "../dem/Effects.hpp"
+#include "../dem/HealMat.hpp"
+#include "ContactStore.hpp"
+#include "Engine.hpp"
+#include "Particles.hpp"
+#include "Wall.hpp"
+
+namespace healdem {
+
+// Contact history of one wall with every particle (index = particle).
+struct WallContacts {
+    std::vector<Real> deltaMax;
+    std::vector<Vector3r> xi;  // empty unless the scene has friction
+};
+
+struct PeriodicCell {
+    bool enabled = false;
+    Vector3r size = Vector3r::Zero();  // edge lengths of the axis-aligned cell, origin 0 [mm]
+};
+
+class Scene {
+public:
+    std::vector<HealMat> materials;
+    Particles particles;
+    std::vector<Wall> walls;                 // at most one per (axis, side)
+    std::vector<WallContacts> wallContacts;  // parallel to walls
+    PeriodicCell cell;
+    ContactStore contacts;
+    std::vector<std::shared_ptr<Engine>> engines;
+
+    Real dt = 5e-6;     // [µs]
+    Real time = 0;      // [µs]
+    long step = 0;
+    int threads = 1;
+    bool forceDt = false;  // run even if dt is above the stability bound (with a warning)
+    Effects effects;       // derived when a run starts
+
+    // Add n spheres of material `mat`; positions (n×3), radii (n), optional velocities. Returns
+    // the index of the first one. Mass from the material's density, kc from the material.
+    std::size_t addSpheres(const std::vector<Vector3r>& pos, const std::vector<Real>& radii, int mat,
+                           const std::vector<Vector3r>& vel = {});
+    int addMaterial(const HealMat& m);
+    // Six walls at the faces of the box [lo, hi] (replacing any walls).
+    void setBox(const Vector3r& lo, const Vector3r& hi, Real mu, Real kc);
+    Wall& wall(const std::string& name);
+    int wallIndex(int axis, int side) const;  // -1 if absent
+    void setPeriodic(const Vector3r& size);
+
+    // Box edge along an axis: distance between the two walls, else the periodic length, else 0.
+    Real boxLength(int axis) const;
+
+    // Run `steps` steps (or until `stop` returns true, checked every `checkEvery` steps).
+    // Validates the scene first and throws std::invalid_argument on bad input.
+    void run(long steps, const std::function<bool()>& stop = {}, long checkEvery = 1);
+
+    void validate() const;    // every check that does not depend on the engines
+    std::vector<std::string> messages;  // warnings and the effect line printed at each start
+    std::function<void(const std::string&)> log;  // where messages go (Python: print)
+
+    void start();  // validate, derive effects, check dt and the engine list, start engines
+
+private:
+    void checkEngineOrder() const;
+    void say(const std::string& m);
+};
+
+// Default mass of a pressure-controlled wall: the mass of one layer of particles,
+// M_total / N^(1/3) (doc/engine.md "Walls").
+Real defaultWallMass(Real totalMass, std::size_t n);
+
+}  // namespace healdem

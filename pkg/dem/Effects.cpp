@@ -1,0 +1,53 @@
+#include "Effects.hpp"
+
+#include <vector>
+
+#include "../core/Scene.hpp"
+
+namespace healdem {
+
+std::string Effects::describe() const {
+    std::string s;
+    auto add = [&](bool on, const char* name) {
+        if (on) s += (s.empty() ? "" : " ") + std::string(name);
+    };
+    add(adhesion, "adhesion");
+    add(friction, "friction");
+    add(normalViscosity, "normal-viscosity");
+    add(tangentialViscosity, "tangential-viscosity");
+    add(backgroundDamping, "background-damping");
+    add(rotation, "rotation");
+    return s.empty() ? "none" : s;
+}
+
+Effects deriveEffects(const Scene& scene) {
+    Effects fx;
+    const Particles& p = scene.particles;
+    std::vector<bool> used(scene.materials.size(), false);
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        used[p.material[i]] = true;
+        if (p.kc[i] > 0) fx.adhesion = true;
+    }
+    bool anyKt = false, anyMu = false, anyGammaT = false;
+    for (std::size_t m = 0; m < used.size(); ++m) {
+        if (!used[m]) continue;
+        const HealMat& mat = scene.materials[m];
+        fx.normalViscosity = fx.normalViscosity || mat.gamma_n > 0;
+        anyKt = anyKt || mat.kt > 0;
+        anyGammaT = anyGammaT || mat.gamma_t > 0;
+        anyMu = anyMu || mat.mu > 0;
+    }
+    for (const Wall& w : scene.walls) {
+        fx.adhesion = fx.adhesion || w.kc > 0;
+        anyMu = anyMu || w.mu > 0;
+    }
+    for (const auto& e : scene.engines) e->declare(fx);
+    fx.adhesion = fx.adhesion || fx.kcReachable > 0;
+    // Friction needs a Coulomb limit and something to resist sliding (MODEL.md "Tangential force").
+    fx.friction = anyMu && (anyKt || anyGammaT);
+    fx.tangentialViscosity = fx.friction && anyGammaT;
+    fx.rotation = fx.friction;
+    return fx;
+}
+
+}  // namespace healdem

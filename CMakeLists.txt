@@ -26,14 +26,16 @@ file(GLOB HEALDEM_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/pkg/core/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pkg/common/*.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/pkg/dem/*.cpp)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
 add_library(healdem_core STATIC ${HEALDEM_CORE_SOURCES})
 target_include_directories(healdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pkg)
-target_link_libraries(healdem_core PUBLIC Eigen3::Eigen)
+target_link_libraries(healdem_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_compile_definitions(healdem_core PUBLIC HEALDEM_VERSION="${PROJECT_VERSION}")
 
 # The Python package, assembled in the build tree (build/python/healdem) so that tests can run
 # against exactly what was just built, and installed where /usr/bin/python3 (and yade) look.
 set(HEALDEM_PY_BUILD_DIR ${CMAKE_BINARY_DIR}/python/healdem)
-pybind11_add_module(_healdem py/_healdem.cpp)
+pybind11_add_module(_healdem py/_healdem.cpp py/bind_scene.cpp)
 target_link_libraries(_healdem PRIVATE healdem_core)
 set_target_properties(_healdem PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${HEALDEM_PY_BUILD_DIR})
 file(GLOB HEALDEM_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/py/healdem/*.py)

@@ -81,6 +81,8 @@ py::dict toDict(const LawRecord& r) {
 
 }  // namespace
 
+void bindScene(py::module_& m);  // bind_scene.cpp
+
 PYBIND11_MODULE(_healdem, m) {
     m.doc() = "healdem C++ core: Luding's contact law, its functors and the two-particle LawTester";
 
@@ -231,4 +233,6 @@ or max_steps (every step is recorded: about 200 bytes a step).)doc")
         .def_property_readonly("relative_position", &LawTester::relativePosition)
         .def_property_readonly("omega_i", &LawTester::omegaI)
         .def_property_readonly("omega_j", &LawTester::omegaJ);
+
+    bindScene(m);
 }

@@ -1,5 +1,6 @@
 // Engine: one entry of the scene's engine list (YADE's vocabulary), run once per step in order.
 #pragma once
+#include <memory>
 #include <string>
 
 namespace healdem {
@@ -22,5 +23,9 @@ public:
     virtual void save(StateWriter&) const {}
     virtual void load(StateReader&) {}
 };
+
+// A default-constructed engine of the named type (for state files), or nullptr if unknown.
+// Defined next to the list of all engines, pkg/dem/EngineFactory.cpp.
+std::shared_ptr<Engine> makeEngine(const std::string& name);
 
 }  // namespace healdem

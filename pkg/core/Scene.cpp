@@ -147,6 +147,7 @@ void Scene::say(const std::string& m) {
 }
 
 void Scene::start() {
+    messages.clear();
     validate();
     effects = deriveEffects(*this);
     if (contacts.tangential != effects.friction) contacts.setTangential(effects.friction);
@@ -160,8 +161,10 @@ void Scene::start() {
     for (Real m : particles.mass) totalMass += m;
     for (Wall& w : walls)
         if (w.mode == WallMode::Pressure && w.mass == 0) w.mass = defaultWallMass(totalMass, particles.size());
-    say("healdem: active effects: " + effects.describe() + " (" + std::to_string(threads) + " thread" +
-        (threads > 1 ? "s" : "") + ")");
+    const std::string line = "healdem: active effects: " + effects.describe() + " (" + std::to_string(threads) +
+                             " thread" + (threads > 1 ? "s" : "") + ")";
+    if (line != lastEffectsLine_) say(line);  // printed when a run starts with a new set
+    lastEffectsLine_ = line;
     checkTimeStep(*this, forceDt, [this](const std::string& m) { say(m); });
     checkEngineOrder();
     for (auto& e : engines) e->start(*this);

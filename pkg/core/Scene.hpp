@@ -42,6 +42,7 @@ public:
     int threads = 1;
     bool forceDt = false;  // run even if dt is above the stability bound (with a warning)
     Effects effects;       // derived when a run starts
+    Vector3r boxAtForces = Vector3r::Zero();  // box edges when the last forces were computed
 
     // Add n spheres of material `mat`; positions (n×3), radii (n), optional velocities. Returns
     // the index of the first one. Mass from the material's density, kc from the material.
@@ -62,7 +63,7 @@ public:
     void run(long steps, const std::function<bool()>& stop = {}, long checkEvery = 1);
 
     void validate() const;    // every check that does not depend on the engines
-    std::vector<std::string> messages;  // warnings and the effect line printed at each start
+    std::vector<std::string> messages;  // what the last start said (effects line, warnings)
     std::function<void(const std::string&)> log;  // where messages go (Python: print)
 
     void start();  // validate, derive effects, check dt and the engine list, start engines
@@ -70,6 +71,7 @@ public:
 private:
     void checkEngineOrder() const;
     void say(const std::string& m);
+    std::string lastEffectsLine_;
 };
 
 // Default mass of a pressure-controlled wall: the mass of one layer of particles,

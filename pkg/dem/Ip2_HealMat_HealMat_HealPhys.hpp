@@ -45,6 +45,16 @@ struct Ip2_HealMat_HealMat_HealPhys {
     }
 };
 
+// The constants depend on the contact size a12 only through δf = φf a12 and δ* ∝ a12, so the
+// interaction loop mixes each material pair once (Ip2 with a12 = 1) and rescales per contact.
+inline HealPhys scaleToContact(const HealPhys& unit, Real a12) {
+    HealPhys p = unit;
+    p.deltaF = unit.deltaF * a12;
+    p.deltaStar = unit.deltaStar * a12;
+    p.plasticSlope = unit.plasticSlope / a12;
+    return p;
+}
+
 struct Ip2_HealMat_Wall_HealPhys {
     static HealPhys go(const HealMat& m, const Wall& w, Real a12) {
         return detail::makePhys(m.k1, m.k2, m.kt, m.gamma_n, m.gamma_t, w.mu, m.phi_f, a12);

@@ -143,7 +143,7 @@ LawRecord LawTester::drive(const std::vector<Vector3r>& relPos, const std::vecto
 
     checkDt();
     LawRecord rec;
-    ScGeom g;
+    ScGeom g{};
     for (std::size_t k = 0; k < relPos.size(); ++k) {
         const Vector3r previous = started_ ? relativePosition() : relPos[k];
         xI_ = relPos[k];
@@ -192,7 +192,7 @@ LawRecord LawTester::collide(const Vector3r& vRel, const Vector3r& omegaI, const
     wI_ = omegaI;
 
     LawRecord rec;
-    ScGeom g;
+    ScGeom g{};
     bool touched = false;
     for (long k = 0; k < maxSteps; ++k) {
         const LudingForce f = step(rec, g);

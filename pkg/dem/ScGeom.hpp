@@ -27,6 +27,9 @@ inline void setRelativeVelocity(ScGeom& g, const Vector3r& vij) {
 
 struct Ig2_Sphere_Sphere_ScGeom {
     // rij = r_i - r_j (the caller applies any periodic shift). Returns false if |rij| = 0.
+    // velocity: compute δ̇ and v_t (a scene without any viscosity or friction needs neither);
+    // spin: include the spins in v_ij (only a scene with friction has them).
+    template <bool velocity = true, bool spin = true>
     static bool go(const Vector3r& rij, Real ai, Real aj, const Vector3r& vi, const Vector3r& vj,
                    const Vector3r& wi, const Vector3r& wj, ScGeom& g) {
         const Real dist = rij.norm();
@@ -36,13 +39,18 @@ struct Ig2_Sphere_Sphere_ScGeom {
         g.armI = ai - g.delta / 2;
         g.armJ = aj - g.delta / 2;
         g.a12 = 2 * ai * aj / (ai + aj);
-        setRelativeVelocity(g, vi - vj + g.armI * g.normal.cross(wi) + g.armJ * g.normal.cross(wj));
+        if (velocity) {
+            Vector3r vij = vi - vj;
+            if (spin) vij += g.armI * g.normal.cross(wi) + g.armJ * g.normal.cross(wj);
+            setRelativeVelocity(g, vij);
+        }
         return true;
     }
 };
 
 struct Ig2_Wall_Sphere_ScGeom {
     // The wall is a sphere of infinite radius: no arm and no rotation on its side.
+    template <bool velocity = true, bool spin = true>
     static void go(const Wall& w, const Vector3r& ri, Real ai, const Vector3r& vi,
                    const Vector3r& wi, ScGeom& g) {
         g.normal = w.inwardNormal();
@@ -50,9 +58,12 @@ struct Ig2_Wall_Sphere_ScGeom {
         g.armI = ai - g.delta / 2;
         g.armJ = 0;
         g.a12 = 2 * ai;
-        Vector3r vij = vi + g.armI * g.normal.cross(wi);
-        vij[w.axis] -= w.velocity;
-        setRelativeVelocity(g, vij);
+        if (velocity) {
+            Vector3r vij = vi;
+            if (spin) vij += g.armI * g.normal.cross(wi);
+            vij[w.axis] -= w.velocity;
+            setRelativeVelocity(g, vij);
+        }
     }
 };
 

@@ -2,8 +2,36 @@
 
 Units throughout: length mm, mass mg, time µs (force 1e3 N, stiffness 1e6 N/m, stress 1e9 Pa).
 """
-from ._healdem import Branch, HealMat, HealPhys, Wall, harmonic_mean
+from . import scene as _scene  # noqa: F401  (attaches Scene.run and Recorder.frame)
+from ._healdem import (
+    STATE_FORMAT_VERSION,
+    BackgroundDamping,
+    Branch,
+    Collider,
+    Engine,
+    ForceResetter,
+    HealMat,
+    HealPhys,
+    Ig2_Sphere_Sphere_ScGeom,
+    Ig2_Wall_Sphere_ScGeom,
+    InteractionLoop,
+    Ip2_HealMat_HealMat_HealPhys,
+    Law2_ScGeom_HealPhys_Luding,
+    NewtonIntegrator,
+    Recorder,
+    Scene,
+    Schedule,
+    Wall,
+    WallController,
+    WallMode,
+    harmonic_mean,
+)
 from .lawtester import LawTester
 
 __version__ = "0.1.0"
-__all__ = ["Branch", "HealMat", "HealPhys", "LawTester", "Wall", "harmonic_mean", "__version__"]
+__all__ = [
+    "BackgroundDamping", "Branch", "Collider", "Engine", "ForceResetter", "HealMat", "HealPhys",
+    "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom", "InteractionLoop", "Ip2_HealMat_HealMat_HealPhys",
+    "Law2_ScGeom_HealPhys_Luding", "LawTester", "NewtonIntegrator", "Recorder", "STATE_FORMAT_VERSION", "Scene",
+    "Schedule", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",
+]

@@ -1,0 +1,154 @@
+#include "Collider.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "../core/Validate.hpp"
+
+namespace healdem {
+
+void Collider::start(Scene& scene) {
+    const Particles& p = scene.particles;
+    if (skin == 0) {
+        Real sum = 0;
+        for (Real a : p.radius) sum += a;
+        skin = 0.2 * sum / static_cast<Real>(p.size());
+    }
+    requirePositive("Collider.skin", skin);
+    if (rebuildEvery < 0) invalid("Collider.rebuild_every", static_cast<Real>(rebuildEvery), ">= 0");
+    if (scene.cell.enabled) {
+        const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
+        for (int a = 0; a < 3; ++a) {
+            const Real need = 2 * (2 * aMax + skin);
+            if (scene.cell.size[a] < need) {
+                std::ostringstream s;
+                s << "periodic cell size[" << "xyz"[a] << "] = " << scene.cell.size[a]
+                  << " is too small: must be >= 2 (2 a_max + skin) = " << need
+                  << " so that each pair has one nearest image";
+                throw std::invalid_argument(s.str());
+            }
+        }
+    }
+    if (needsRebuild(scene)) build(scene);
+}
+
+void Collider::action(Scene& scene) {
+    ++sinceBuild_;
+    if (needsRebuild(scene)) build(scene);
+}
+
+bool Collider::needsRebuild(const Scene& scene) const {
+    const Particles& p = scene.particles;
+    if (refPos_.size() != p.size()) return true;
+    if (rebuildEvery > 0 && sinceBuild_ >= rebuildEvery) return true;
+    const Real limit2 = skin * skin / 4;
+    const long n = static_cast<long>(p.size());
+    Real worst = 0;
+#pragma omp parallel for schedule(static) reduction(max : worst) num_threads(scene.threads) if (scene.threads > 1)
+    for (long i = 0; i < n; ++i) worst = std::max(worst, (p.pos[i] - refPos_[i]).squaredNorm());
+    return worst > limit2;
+}
+
+void Collider::build(Scene& scene) {
+    const Particles& p = scene.particles;
+    const std::size_t n = p.size();
+    const bool periodic = scene.cell.enabled;
+    const Vector3r L = scene.cell.size;
+    const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
+    Real h = 2 * aMax + skin;  // cell edge >= the longest listed distance
+
+    // Cell grid over the periodic cell, or over the particles' bounding box.
+    Vector3r lo, extent;
+    if (periodic) {
+        lo.setZero();
+        extent = L;
+    } else {
+        lo = p.pos[0];
+        Vector3r hi = p.pos[0];
+        for (const Vector3r& x : p.pos) {
+            lo = lo.cwiseMin(x);
+            hi = hi.cwiseMax(x);
+        }
+        extent = (hi - lo).cwiseMax(Vector3r::Constant(h));
+        // Keep the cell count near N at most (sparse scenes would otherwise waste memory).
+        while ((extent / h).array().floor().prod() > 8.0 * static_cast<Real>(n) + 27) h *= 1.5;
+    }
+    int nc[3];
+    for (int a = 0; a < 3; ++a) nc[a] = std::max(1, static_cast<int>(std::floor(extent[a] / h)));
+    auto cellCoord = [&](const Vector3r& x, int a) {
+        Real u = x[a] - lo[a];
+        if (periodic) u -= L[a] * std::floor(u / L[a]);
+        const int c = static_cast<int>(u / extent[a] * nc[a]);
+        return std::min(std::max(c, 0), nc[a] - 1);
+    };
+    const std::size_t nCells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
+    std::vector<std::int32_t> cellOf(n), cellStart(nCells + 1, 0), cellList(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vector3r& x = p.pos[i];
+        cellOf[i] = (cellCoord(x, 0) * nc[1] + cellCoord(x, 1)) * nc[2] + cellCoord(x, 2);
+        ++cellStart[cellOf[i] + 1];
+    }
+    for (std::size_t c = 0; c < nCells; ++c) cellStart[c + 1] += cellStart[c];
+    {
+        std::vector<std::int32_t> fill(cellStart.begin(), cellStart.end() - 1);
+        for (std::size_t i = 0; i < n; ++i) cellList[fill[cellOf[i]]++] = static_cast<std::int32_t>(i);
+    }
+    // Neighbour offsets per axis, without duplicates when an axis has fewer than 3 cells.
+    std::vector<int> offsets[3];
+    for (int a = 0; a < 3; ++a) {
+        for (int d = -1; d <= 1; ++d) {
+            if (!periodic && nc[a] == 1 && d != 0) continue;
+            const int o = periodic ? ((d % nc[a]) + nc[a]) % nc[a] : d;
+            if (periodic && std::find(offsets[a].begin(), offsets[a].end(), o) != offsets[a].end()) continue;
+            offsets[a].push_back(o);
+        }
+    }
+
+    std::vector<Pair> fresh;
+    fresh.reserve(scene.contacts.size() + n);
+    std::vector<Pair> mine;
+    for (std::size_t i = 0; i < n; ++i) {
+        const Vector3r& xi = p.pos[i];
+        const int c[3] = {cellCoord(xi, 0), cellCoord(xi, 1), cellCoord(xi, 2)};
+        mine.clear();
+        for (int ox : offsets[0]) {
+            int cx = periodic ? (c[0] + ox) % nc[0] : c[0] + ox;
+            if (cx < 0 || cx >= nc[0]) continue;
+            for (int oy : offsets[1]) {
+                int cy = periodic ? (c[1] + oy) % nc[1] : c[1] + oy;
+                if (cy < 0 || cy >= nc[1]) continue;
+                for (int oz : offsets[2]) {
+                    int cz = periodic ? (c[2] + oz) % nc[2] : c[2] + oz;
+                    if (cz < 0 || cz >= nc[2]) continue;
+                    const int cell = (cx * nc[1] + cy) * nc[2] + cz;
+                    for (std::int32_t k = cellStart[cell]; k < cellStart[cell + 1]; ++k) {
+                        const std::int32_t j = cellList[k];
+                        if (j <= static_cast<std::int32_t>(i)) continue;
+                        Vector3r r = xi - p.pos[j];
+                        Pair pr{static_cast<std::int32_t>(i), j, {0, 0, 0}};
+                        if (periodic) {
+                            for (int a = 0; a < 3; ++a) {
+                                const Real s = -std::round(r[a] / L[a]);
+                                pr.shift[a] = static_cast<std::int8_t>(s);
+                                r[a] += s * L[a];
+                            }
+                        }
+                        const Real reach = p.radius[i] + p.radius[j] + skin;
+                        if (r.squaredNorm() < reach * reach) mine.push_back(pr);
+                    }
+                }
+            }
+        }
+        std::sort(mine.begin(), mine.end());
+        fresh.insert(fresh.end(), mine.begin(), mine.end());
+    }
+    scene.contacts.merge(std::move(fresh));
+    scene.contacts.buildAdjacency(n);
+    refPos_ = p.pos;
+    sinceBuild_ = 0;
+    ++rebuilds_;
+}
+
+}  // namespace healdem

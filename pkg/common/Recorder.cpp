@@ -1,0 +1,80 @@
+#include "Recorder.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "../core/Validate.hpp"
+
+namespace healdem {
+
+namespace {
+constexpr Real kPi = 3.14159265358979323846;
+
+std::string wallLayout(const Scene& s) {
+    std::string l;
+    for (const Wall& w : s.walls) l += w.name();
+    return l + (s.cell.enabled ? "periodic" : "");
+}
+}  // namespace
+
+void Recorder::define(const Scene& scene) {
+    names_ = {"t", "step"};
+    for (const Wall& w : scene.walls)
+        for (const char* q : {"position", "load", "stress", "contacts"}) names_.push_back(w.name() + "_" + q);
+    for (const char* q : {"strain_x", "strain_y", "strain_z", "box_x", "box_y", "box_z", "ekin_trans", "ekin_rot",
+                          "contacts", "coordination", "volume_fraction"})
+        names_.push_back(q);
+    data_.assign(names_.size(), {});
+    layout_ = wallLayout(scene);
+}
+
+void Recorder::start(Scene& scene) {
+    if (interval < 1) invalid("Recorder.interval", static_cast<Real>(interval), ">= 1");
+    if (names_.empty()) {
+        define(scene);
+    } else if (layout_ != wallLayout(scene)) {
+        throw std::invalid_argument("Recorder: the scene's walls changed since its columns were made (" + layout_ +
+                                    " -> " + wallLayout(scene) + "); use a new Recorder or clear() it");
+    }
+}
+
+void Recorder::clear() {
+    names_.clear();
+    data_.clear();
+    box0_.setZero();
+}
+
+void Recorder::action(Scene& scene) {
+    if (scene.step % interval == 0) record(scene);
+}
+
+void Recorder::record(const Scene& s) {
+    const Particles& p = s.particles;
+    const Vector3r box = s.boxAtForces;
+    if (data_.empty() || data_[0].empty()) box0_ = box;
+    std::vector<Real> row = {s.time, static_cast<Real>(s.step)};
+    for (const Wall& w : s.walls) {
+        row.push_back(w.position);
+        row.push_back(w.load);
+        row.push_back(w.stress());
+        row.push_back(w.contacts);
+    }
+    for (int a = 0; a < 3; ++a) row.push_back(box0_[a] > 0 ? (box0_[a] - box[a]) / box0_[a] : 0);
+    for (int a = 0; a < 3; ++a) row.push_back(box[a]);
+    Real et = 0, er = 0, volume = 0;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+        et += p.mass[i] * p.vel[i].squaredNorm() / 2;
+        er += p.inertia(i) * p.angVel[i].squaredNorm() / 2;
+        volume += 4 * kPi / 3 * p.radius[i] * p.radius[i] * p.radius[i];
+    }
+    const Real contacts = static_cast<Real>(s.contacts.touching());
+    const Real boxVolume = box[0] * box[1] * box[2];
+    row.push_back(et);
+    row.push_back(er);
+    row.push_back(contacts);
+    row.push_back(2 * contacts / static_cast<Real>(p.size()));
+    row.push_back(boxVolume > 0 ? volume / boxVolume : 0);
+    for (std::size_t c = 0; c < row.size(); ++c) data_[c].push_back(row[c]);
+}
+
+}  // namespace healdem

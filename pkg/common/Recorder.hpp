@@ -1,0 +1,38 @@
+// Recorder: every `interval` steps, one row of the scene's global state into named columns
+// (a pandas-friendly table): t, step, per wall position, load, stress and contacts; strain per
+// axis from the box edges; kinetic energies; contacts; coordination number; volume fraction.
+// Forces, loads and box are those of the step's force evaluation (time t); kinetic energies use
+// the leapfrog half-step velocities.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "../core/Engine.hpp"
+#include "../core/Scene.hpp"
+
+namespace healdem {
+
+class Recorder : public Engine {
+public:
+    long interval = 100;  // steps between rows
+
+    std::string name() const override { return "Recorder"; }
+    void start(Scene& scene) override;
+    void action(Scene& scene) override;
+    void save(StateWriter& w) const override;
+    void load(StateReader& r) override;
+
+    const std::vector<std::string>& columns() const { return names_; }
+    const std::vector<std::vector<Real>>& data() const { return data_; }
+    void clear();
+    void record(const Scene& scene);  // one row now
+
+private:
+    void define(const Scene& scene);
+    std::vector<std::string> names_;
+    std::vector<std::vector<Real>> data_;
+    Vector3r box0_ = Vector3r::Zero();  // box edges at the first row: the strain reference
+    std::string layout_;                // walls present when the columns were defined
+};
+
+}  // namespace healdem

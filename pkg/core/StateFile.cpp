@@ -1,0 +1,189 @@
+#include "StateFile.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace healdem {
+
+namespace {
+const char kMagic[8] = {'H', 'E', 'A', 'L', 'D', 'E', 'M', '\n'};
+enum : std::uint8_t { kReal = 1, kInteger = 2, kBytes = 3 };
+
+std::uint64_t fnv1a(const char* data, std::size_t n) {
+    std::uint64_t h = 1469598103934665603ull;
+    for (std::size_t k = 0; k < n; ++k) {
+        h ^= static_cast<unsigned char>(data[k]);
+        h *= 1099511628211ull;
+    }
+    return h;
+}
+
+template <class T>
+void put(std::string& b, T v) {
+    b.append(reinterpret_cast<const char*>(&v), sizeof v);
+}
+template <class T>
+T get(const std::string& b, std::size_t at) {
+    T v;
+    std::memcpy(&v, b.data() + at, sizeof v);
+    return v;
+}
+}  // namespace
+
+// ---- writing ----------------------------------------------------------------------------------
+
+void StateWriter::field(const std::string& name, std::uint8_t type, const void* data, std::size_t count,
+                        std::size_t width) {
+    put<std::uint16_t>(buf_, static_cast<std::uint16_t>(name.size()));
+    buf_ += name;
+    put<std::uint8_t>(buf_, type);
+    put<std::uint64_t>(buf_, count);
+    if (count) buf_.append(static_cast<const char*>(data), count * width);
+}
+
+void StateWriter::text(const std::string& name, const std::string& s) { bytes(name, s.data(), s.size()); }
+void StateWriter::reals(const std::string& name, const Real* v, std::size_t n) { field(name, kReal, v, n, sizeof(Real)); }
+void StateWriter::integers(const std::string& name, const std::int64_t* v, std::size_t n) {
+    field(name, kInteger, v, n, sizeof(std::int64_t));
+}
+void StateWriter::bytes(const std::string& name, const void* v, std::size_t n) { field(name, kBytes, v, n, 1); }
+
+void StateWriter::writeFile(const std::string& path) const {
+    std::string out(kMagic, sizeof kMagic);
+    put<std::uint32_t>(out, kStateFormatVersion);
+    put<std::uint64_t>(out, buf_.size());
+    out += buf_;
+    put<std::uint64_t>(out, fnv1a(out.data(), out.size()));
+
+    const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+    auto sysFail = [&](const std::string& what) {
+        const std::string msg = "cannot write state file " + path + ": " + what + ": " + std::strerror(errno);
+        ::unlink(tmp.c_str());
+        throw std::runtime_error(msg);
+    };
+    const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd < 0) sysFail("open " + tmp);
+    std::size_t done = 0;
+    while (done < out.size()) {
+        const ssize_t n = ::write(fd, out.data() + done, out.size() - done);
+        if (n < 0) {
+            if (errno == EINTR) continue;
+            ::close(fd);
+            sysFail("write");
+        }
+        done += static_cast<std::size_t>(n);
+    }
+    if (::fsync(fd) != 0) {
+        ::close(fd);
+        sysFail("fsync");
+    }
+    if (::close(fd) != 0) sysFail("close");
+    if (::rename(tmp.c_str(), path.c_str()) != 0) sysFail("rename");
+}
+
+// ---- reading ----------------------------------------------------------------------------------
+
+void StateReader::fail(const std::string& what) const {
+    throw std::runtime_error("state file " + path_ + " refused: " + what);
+}
+
+StateReader::StateReader(const std::string& path) : path_(path) {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("state file " + path + ": cannot open: " + std::strerror(errno));
+    std::ostringstream ss;
+    ss << in.rdbuf();
+    buf_ = ss.str();
+    const std::size_t head = sizeof kMagic + 4 + 8;
+    if (buf_.size() < sizeof kMagic || std::memcmp(buf_.data(), kMagic, sizeof kMagic) != 0)
+        fail("not a healdem state file (bad magic)");
+    if (buf_.size() < head + 8) fail("truncated (" + std::to_string(buf_.size()) + " bytes)");
+    const auto version = get<std::uint32_t>(buf_, sizeof kMagic);
+    if (version != kStateFormatVersion)
+        fail("format version " + std::to_string(version) + ", this healdem reads version " +
+             std::to_string(kStateFormatVersion));
+    const auto body = get<std::uint64_t>(buf_, sizeof kMagic + 4);
+    if (buf_.size() != head + body + 8)
+        fail("truncated or padded: " + std::to_string(buf_.size()) + " bytes, the header announces " +
+             std::to_string(head + body + 8));
+    if (get<std::uint64_t>(buf_, head + body) != fnv1a(buf_.data(), head + body))
+        fail("checksum mismatch (the file is corrupt)");
+    pos_ = head;
+    end_ = head + body;
+}
+
+const char* StateReader::field(const std::string& name, std::uint8_t type, std::size_t width, std::size_t& count) {
+    if (pos_ + 2 > end_) fail("ends before field '" + name + "'");
+    const auto len = get<std::uint16_t>(buf_, pos_);
+    if (pos_ + 2 + len + 9 > end_) fail("ends inside the field after '" + name + "'");
+    const std::string found = buf_.substr(pos_ + 2, len);
+    if (found != name) fail("expected field '" + name + "', found '" + found + "'");
+    pos_ += 2 + len;
+    const auto t = get<std::uint8_t>(buf_, pos_);
+    if (t != type) fail("field '" + name + "' has type " + std::to_string(t) + ", expected " + std::to_string(type));
+    const auto n = get<std::uint64_t>(buf_, pos_ + 1);
+    pos_ += 9;
+    if (n > (end_ - pos_) / width) fail("field '" + name + "' is longer than the file");
+    count = static_cast<std::size_t>(n);
+    const char* data = buf_.data() + pos_;
+    pos_ += count * width;
+    return data;
+}
+
+std::vector<Real> StateReader::reals(const std::string& name) {
+    std::size_t n;
+    const char* d = field(name, kReal, sizeof(Real), n);
+    std::vector<Real> v(n);
+    if (n) std::memcpy(v.data(), d, n * sizeof(Real));
+    return v;
+}
+
+std::vector<std::int64_t> StateReader::integers(const std::string& name) {
+    std::size_t n;
+    const char* d = field(name, kInteger, sizeof(std::int64_t), n);
+    std::vector<std::int64_t> v(n);
+    if (n) std::memcpy(v.data(), d, n * sizeof(std::int64_t));
+    return v;
+}
+
+std::vector<std::uint8_t> StateReader::bytes(const std::string& name) {
+    std::size_t n;
+    const char* d = field(name, kBytes, 1, n);
+    return std::vector<std::uint8_t>(d, d + n);
+}
+
+std::string StateReader::text(const std::string& name) {
+    const auto b = bytes(name);
+    return std::string(b.begin(), b.end());
+}
+
+Real StateReader::real(const std::string& name) {
+    const auto v = reals(name);
+    if (v.size() != 1) fail("field '" + name + "' should hold one number");
+    return v[0];
+}
+
+std::int64_t StateReader::integer(const std::string& name) {
+    const auto v = integers(name);
+    if (v.size() != 1) fail("field '" + name + "' should hold one integer");
+    return v[0];
+}
+
+std::vector<Vector3r> StateReader::vectors(const std::string& name) {
+    const auto v = reals(name);
+    if (v.size() % 3) fail("field '" + name + "' should hold 3-vectors");
+    std::vector<Vector3r> out(v.size() / 3);
+    for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vector3r(v[3 * k], v[3 * k + 1], v[3 * k + 2]);
+    return out;
+}
+
+void StateReader::expectEnd() {
+    if (pos_ != end_) fail(std::to_string(end_ - pos_) + " unread bytes after the last field");
+}
+
+}  // namespace healdem

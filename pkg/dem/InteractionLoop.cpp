@@ -1,0 +1,257 @@
+#include "InteractionLoop.hpp"
+
+#include <sstream>
+#include <stdexcept>
+
+#include "Ip2_HealMat_HealMat_HealPhys.hpp"
+#include "Law2_ScGeom_HealPhys_Luding.hpp"
+#include "ScGeom.hpp"
+
+namespace healdem {
+
+namespace {
+
+// The contact history of pair/wall slot k as the law sees it.
+inline HealHistory loadHistory(const std::vector<Real>& dm, const std::vector<Vector3r>& xi, std::size_t k,
+                               bool tangential) {
+    HealHistory h;
+    h.deltaMax = dm[k];
+    if (tangential) h.xi = xi[k];
+    return h;
+}
+inline void storeHistory(std::vector<Real>& dm, std::vector<Vector3r>& xi, std::size_t k, bool tangential,
+                         const HealHistory& h) {
+    dm[k] = h.deltaMax;
+    if (tangential) xi[k] = h.xi;
+}
+
+// Force on i and torques on i and j of one particle pair; false if not touching.
+template <class Fx>
+inline bool pairForce(const Scene& s, const Pair& pr, const HealPhys& unit, HealHistory& h, Vector3r& f,
+                      Vector3r& ti, Vector3r& tj) {
+    const Particles& p = s.particles;
+    Vector3r rij = p.pos[pr.i] - p.pos[pr.j];
+    if (s.cell.enabled)
+        for (int a = 0; a < 3; ++a) rij[a] += pr.shift[a] * s.cell.size[a];
+    const Real sumR = p.radius[pr.i] + p.radius[pr.j];
+    if (rij.squaredNorm() >= sumR * sumR) {
+        h = HealHistory();  // not touching: no force, no history (MODEL.md normal step 6)
+        return false;
+    }
+    ScGeom g{};
+    constexpr bool velocity = Fx::normalViscosity || Fx::friction;
+    // Coincident centres have no normal; validation makes them unreachable (overlap > δ*).
+    if (!Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, p.radius[pr.i], p.radius[pr.j], p.vel[pr.i],
+                                                              p.vel[pr.j], p.angVel[pr.i], p.angVel[pr.j], g)) {
+        h = HealHistory();
+        return false;
+    }
+    const HealPhys phys = scaleToContact(unit, g.a12);
+    const Real kc = Fx::adhesion ? contactKc(p.kc[pr.i], p.kc[pr.j]) : Real(0);
+    LudingForce lf;
+    Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
+    f = lf.fn * g.normal;
+    if (Fx::friction) {
+        f += lf.ft;
+        const Vector3r nxft = g.normal.cross(lf.ft);
+        ti = -g.armI * nxft;  // q_i = -a'_i n × f_t
+        tj = -g.armJ * nxft;  // q_j = -a'_j n × f_t
+    }
+    return true;
+}
+
+}  // namespace
+
+void InteractionLoop::start(Scene& scene) {
+    if (!scene.walls.empty() && !wallGeometry)
+        throw std::invalid_argument("InteractionLoop: the scene has walls but no Ig2_Wall_Sphere_ScGeom functor");
+    nMat_ = scene.materials.size();
+    unitPhys_.resize(nMat_ * nMat_);
+    for (std::size_t a = 0; a < nMat_; ++a)
+        for (std::size_t b = 0; b < nMat_; ++b)
+            unitPhys_[a * nMat_ + b] = Ip2_HealMat_HealMat_HealPhys::go(scene.materials[a], scene.materials[b], 1);
+    unitWallPhys_.resize(scene.walls.size() * nMat_);
+    for (std::size_t w = 0; w < scene.walls.size(); ++w)
+        for (std::size_t a = 0; a < nMat_; ++a)
+            unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(scene.materials[a], scene.walls[w], 1);
+    wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
+    checkInitialOverlaps(scene);
+
+    const Effects& fx = scene.effects;
+    // One instantiation per effect set (adhesion, friction, normal and tangential viscosity).
+    using Table = Kernel[2][2][2][2];
+    static const Table kernels = {
+        {{{&InteractionLoop::step<EffectSet<0, 0, 0, 0>>, &InteractionLoop::step<EffectSet<0, 0, 0, 1>>},
+          {&InteractionLoop::step<EffectSet<0, 0, 1, 0>>, &InteractionLoop::step<EffectSet<0, 0, 1, 1>>}},
+         {{&InteractionLoop::step<EffectSet<0, 1, 0, 0>>, &InteractionLoop::step<EffectSet<0, 1, 0, 1>>},
+          {&InteractionLoop::step<EffectSet<0, 1, 1, 0>>, &InteractionLoop::step<EffectSet<0, 1, 1, 1>>}}},
+        {{{&InteractionLoop::step<EffectSet<1, 0, 0, 0>>, &InteractionLoop::step<EffectSet<1, 0, 0, 1>>},
+          {&InteractionLoop::step<EffectSet<1, 0, 1, 0>>, &InteractionLoop::step<EffectSet<1, 0, 1, 1>>}},
+         {{&InteractionLoop::step<EffectSet<1, 1, 0, 0>>, &InteractionLoop::step<EffectSet<1, 1, 0, 1>>},
+          {&InteractionLoop::step<EffectSet<1, 1, 1, 0>>, &InteractionLoop::step<EffectSet<1, 1, 1, 1>>}}}};
+    if (generalKernel) {
+        kernel_ = &InteractionLoop::step<AllEffects>;
+        kernelName_ = "general";
+    } else {
+        kernel_ = kernels[fx.adhesion][fx.friction][fx.normalViscosity][fx.tangentialViscosity];
+        kernelName_ = fx.describe();
+    }
+}
+
+void InteractionLoop::checkInitialOverlaps(const Scene& scene) const {
+    // A virgin contact (no history) deeper than δ* is a placement error, not physics.
+    const Particles& p = scene.particles;
+    const ContactStore& c = scene.contacts;
+    for (std::size_t k = 0; k < c.size(); ++k) {
+        if (c.deltaMax[k] > 0) continue;
+        const Pair& pr = c.pairs[k];
+        Vector3r rij = p.pos[pr.i] - p.pos[pr.j];
+        if (scene.cell.enabled)
+            for (int a = 0; a < 3; ++a) rij[a] += pr.shift[a] * scene.cell.size[a];
+        const Real ai = p.radius[pr.i], aj = p.radius[pr.j];
+        const Real delta = ai + aj - rij.norm();
+        const Real deltaStar = unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]].deltaStar * 2 * ai * aj / (ai + aj);
+        if (delta > deltaStar) {
+            std::ostringstream s;
+            s.precision(6);
+            s << "particles " << pr.i << " and " << pr.j << " overlap by " << delta << " > delta* = " << deltaStar
+              << " without contact history: place them apart (overlap below delta*)";
+            throw std::invalid_argument(s.str());
+        }
+    }
+    for (std::size_t w = 0; w < scene.walls.size(); ++w) {
+        const Wall& wall = scene.walls[w];
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            if (scene.wallContacts[w].deltaMax[i] > 0) continue;
+            const Real delta = p.radius[i] - (p.pos[i][wall.axis] - wall.position) * wall.inwardSign();
+            const Real deltaStar = unitWallPhys_[w * nMat_ + p.material[i]].deltaStar * 2 * p.radius[i];
+            if (delta > deltaStar) {
+                std::ostringstream s;
+                s.precision(6);
+                s << "particle " << i << " overlaps wall " << wall.name() << " by " << delta << " > delta* = "
+                  << deltaStar << " without contact history: move it inside";
+                throw std::invalid_argument(s.str());
+            }
+        }
+    }
+}
+
+template <class Fx>
+void InteractionLoop::step(Scene& s) {
+    Particles& p = s.particles;
+    ContactStore& c = s.contacts;
+    const bool tang = Fx::friction;
+    const long nPairs = static_cast<long>(c.size());
+    const std::size_t nm = nMat_;
+    auto unit = [&](const Pair& pr) -> const HealPhys& {
+        return unitPhys_[p.material[pr.i] * nm + p.material[pr.j]];
+    };
+    Vector3r ti = Vector3r::Zero(), tj = Vector3r::Zero();
+    if (s.threads == 1) {
+        for (long k = 0; k < nPairs; ++k) {
+            const Pair& pr = c.pairs[k];
+            HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
+            Vector3r f;
+            const bool touching = pairForce<Fx>(s, pr, unit(pr), h, f, ti, tj);
+            storeHistory(c.deltaMax, c.xi, k, tang, h);
+            if (!touching) continue;
+            p.force[pr.i] += f;
+            p.force[pr.j] -= f;
+            if (Fx::friction) {
+                p.torque[pr.i] += ti;
+                p.torque[pr.j] += tj;
+            }
+        }
+    } else {
+        pairForce_.resize(nPairs);
+        if (Fx::friction) {
+            pairTorqueI_.resize(nPairs);
+            pairTorqueJ_.resize(nPairs);
+        }
+#pragma omp parallel for schedule(static) num_threads(s.threads) firstprivate(ti, tj)
+        for (long k = 0; k < nPairs; ++k) {
+            const Pair& pr = c.pairs[k];
+            HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
+            pairForce<Fx>(s, pr, unit(pr), h, pairForce_[k], ti, tj);
+            storeHistory(c.deltaMax, c.xi, k, tang, h);
+            if (Fx::friction) {
+                pairTorqueI_[k] = ti;
+                pairTorqueJ_[k] = tj;
+            }
+        }
+        const long n = static_cast<long>(p.size());
+#pragma omp parallel for schedule(static) num_threads(s.threads)
+        for (long i = 0; i < n; ++i) {
+            for (std::int32_t a = c.adjStart[i]; a < c.adjStart[i + 1]; ++a) {
+                const std::int32_t k = c.adjPair[a];
+                if (!(c.deltaMax[k] > 0)) continue;  // not touching: no contribution
+                if (c.pairs[k].i == i) {
+                    p.force[i] += pairForce_[k];
+                    if (Fx::friction) p.torque[i] += pairTorqueI_[k];
+                } else {
+                    p.force[i] -= pairForce_[k];
+                    if (Fx::friction) p.torque[i] += pairTorqueJ_[k];
+                }
+            }
+        }
+    }
+    wallForces<Fx>(s);
+}
+
+template <class Fx>
+void InteractionLoop::wallForces(Scene& s) {
+    Particles& p = s.particles;
+    const long n = static_cast<long>(p.size());
+    const std::size_t nw = s.walls.size();
+    const bool tang = Fx::friction;
+    constexpr bool velocity = Fx::normalViscosity || Fx::friction;
+    if (nw > 0) {
+#pragma omp parallel for schedule(static) num_threads(s.threads) if (s.threads > 1)
+        for (long i = 0; i < n; ++i) {
+            for (std::size_t w = 0; w < nw; ++w) {
+                const Wall& wall = s.walls[w];
+                WallContacts& wc = s.wallContacts[w];
+                Real& load = wallLoad_[w * n + i];
+                load = 0;
+                // Cheap rejection before the full geometry: most particles touch no wall.
+                const Real gap = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i];
+                if (gap >= 0) {
+                    if (wc.deltaMax[i] != 0) {
+                        wc.deltaMax[i] = 0;
+                        if (tang) wc.xi[i].setZero();
+                    }
+                    continue;
+                }
+                ScGeom g{};
+                Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, p.pos[i], p.radius[i], p.vel[i], p.angVel[i], g);
+                const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], g.a12);
+                HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
+                LudingForce lf;
+                Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, Fx::adhesion ? wall.kc : Real(0), s.dt, h, lf);
+                storeHistory(wc.deltaMax, wc.xi, i, tang, h);
+                p.force[i] += lf.fn * g.normal;
+                if (Fx::friction) {
+                    p.force[i] += lf.ft;
+                    p.torque[i] -= g.armI * g.normal.cross(lf.ft);
+                }
+                load = lf.fn;
+            }
+        }
+    }
+    // Loads in particle order (deterministic), areas from the current box.
+    for (std::size_t w = 0; w < nw; ++w) {
+        Wall& wall = s.walls[w];
+        Real sum = 0;
+        int count = 0;
+        for (long i = 0; i < n; ++i) {
+            sum += wallLoad_[w * n + i];
+            count += s.wallContacts[w].deltaMax[i] > 0;
+        }
+        wall.load = sum;
+        wall.contacts = count;
+        wall.area = s.boxLength((wall.axis + 1) % 3) * s.boxLength((wall.axis + 2) % 3);
+    }
+    for (int a = 0; a < 3; ++a) s.boxAtForces[a] = s.boxLength(a);
+}
+
+}  // namespace healdem

@@ -1,0 +1,50 @@
+// InteractionLoop: for every candidate pair of the collider and every particle-wall pair,
+// Ig2 (geometry) -> Ip2 (constants) -> Law2 (force, history), and the forces summed onto the
+// particles and walls. The kernel is a template over the scene's effect set (pkg/dem/Effects.hpp),
+// chosen when a run starts: a scene pays only for the physics it has.
+//
+// Determinism: pair forces are summed per particle in increasing pair index, whatever the thread
+// count (one thread scatters in pair order; several compute per-pair forces in parallel and
+// gather them per particle in the same order), and wall loads are summed in particle order.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "../core/Engine.hpp"
+#include "../core/Scene.hpp"
+#include "HealPhys.hpp"
+
+namespace healdem {
+
+class InteractionLoop : public Engine {
+public:
+    bool generalKernel = false;  // run the all-effects kernel whatever the scene has (for tests)
+    bool wallGeometry = true;    // an Ig2_Wall_Sphere_ScGeom functor was given (needed with walls)
+
+    std::string name() const override { return "InteractionLoop"; }
+    void start(Scene& scene) override;
+    void action(Scene& scene) override { (this->*kernel_)(scene); }
+    void save(StateWriter& w) const override;
+    void load(StateReader& r) override;
+
+    std::string kernelName() const { return kernelName_; }
+
+private:
+    template <class Fx>
+    void step(Scene& scene);
+    template <class Fx>
+    void wallForces(Scene& scene);
+    void checkInitialOverlaps(const Scene& scene) const;
+
+    using Kernel = void (InteractionLoop::*)(Scene&);
+    Kernel kernel_ = nullptr;
+    std::string kernelName_;
+    std::size_t nMat_ = 0;
+    std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2)
+    std::vector<HealPhys> unitWallPhys_;  // per (wall, material), for a12 = 1
+    // Per-pair results when several threads compute them.
+    std::vector<Vector3r> pairForce_, pairTorqueI_, pairTorqueJ_;
+    std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact
+};
+
+}  // namespace healdem

@@ -1,0 +1,334 @@
+// Python bindings of the many-particle engine: Scene, walls and schedules, the engines, state
+// files and time-step guidance. Particle arrays are numpy views into the C++ storage (no copy):
+// valid until particles are added; take them again after add_spheres.
+#include <pybind11/eigen.h>
+#include <pybind11/functional.h>
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "../pkg/common/Collider.hpp"
+#include "../pkg/core/Validate.hpp"
+#include "../pkg/common/ForceResetter.hpp"
+#include "../pkg/common/NewtonIntegrator.hpp"
+#include "../pkg/common/Recorder.hpp"
+#include "../pkg/core/Scene.hpp"
+#include "../pkg/core/StateFile.hpp"
+#include "../pkg/dem/BackgroundDamping.hpp"
+#include "../pkg/dem/InteractionLoop.hpp"
+#include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
+#include "../pkg/dem/Law2_ScGeom_HealPhys_Luding.hpp"
+#include "../pkg/dem/TimeStep.hpp"
+#include "../pkg/dem/WallController.hpp"
+
+namespace py = pybind11;
+using namespace healdem;
+
+namespace {
+
+
+std::vector<Vector3r> rows3(const py::object& obj, const char* name) {
+    std::vector<Vector3r> out;
+    if (obj.is_none()) return out;
+    auto a = py::array_t<Real, py::array::c_style | py::array::forcecast>::ensure(obj);
+    if (!a || a.ndim() != 2 || a.shape(1) != 3)
+        throw py::value_error(std::string(name) + ": need an array of shape (N, 3)");
+    auto r = a.unchecked<2>();
+    out.resize(static_cast<std::size_t>(r.shape(0)));
+    for (py::ssize_t k = 0; k < r.shape(0); ++k) out[k] = Vector3r(r(k, 0), r(k, 1), r(k, 2));
+    return out;
+}
+
+// A numpy view of a vector of Vector3r (N,3) or scalars (N,), kept alive by `owner`.
+py::array view3(std::vector<Vector3r>& v, py::object owner) {
+    return py::array_t<Real>({static_cast<py::ssize_t>(v.size()), py::ssize_t(3)},
+                             {py::ssize_t(3 * sizeof(Real)), py::ssize_t(sizeof(Real))},
+                             v.empty() ? nullptr : v[0].data(), owner);
+}
+template <class T>
+py::array view1(std::vector<T>& v, py::object owner) {
+    return py::array_t<T>({static_cast<py::ssize_t>(v.size())}, {py::ssize_t(sizeof(T))}, v.data(), owner);
+}
+
+py::dict timeStepDict(const TimeStepInfo& t) {
+    py::dict d;
+    d["tc"] = t.tc;
+    d["dt_stable"] = t.dtStable;
+    d["dt_recommended"] = t.dtRecommended;
+    d["stiffest"] = t.stiffest;
+    py::list branches;
+    for (const Oscillator& o : t.branches) branches.append(py::dict(py::arg("what") = o.what, py::arg("k") = o.k,
+                                                                  py::arg("m12") = o.m12, py::arg("gamma") = o.gamma));
+    d["branches"] = branches;
+    return d;
+}
+
+py::dict effectsDict(const Effects& fx) {
+    py::dict d;
+    d["adhesion"] = fx.adhesion;
+    d["friction"] = fx.friction;
+    d["normal_viscosity"] = fx.normalViscosity;
+    d["tangential_viscosity"] = fx.tangentialViscosity;
+    d["background_damping"] = fx.backgroundDamping;
+    d["rotation"] = fx.rotation;
+    return d;
+}
+
+void printMessage(const std::string& m) { py::print(m, py::arg("flush") = true); }
+
+}  // namespace
+
+void bindScene(py::module_& m) {
+    py::class_<Schedule>(m, "Schedule", R"doc(
+A scalar function of simulated time evaluated in C++ (a wall's pressure or position).
+Build with the static constructors; call it with a time to evaluate.)doc")
+        .def_static("constant", &Schedule::constant, py::arg("value"))
+        .def_static("cosine_ramp", &Schedule::cosineRamp, py::arg("start"), py::arg("end"), py::arg("t0"),
+                    py::arg("duration"),
+                    "start before t0, end after t0+duration, half cosine between: the paper's smooth rise "
+                    "and its co-sinusoidal release p0 + (ps - p0)(1 + cos(pi t/t0))/2")
+        .def_static("cosine", &Schedule::cosine, py::arg("base"), py::arg("amplitude"), py::arg("period"),
+                    py::arg("t0") = 0.0, "base + amplitude/2 (1 - cos(2 pi (t - t0)/period)) for t >= t0")
+        .def_static("linear", &Schedule::linear, py::arg("start"), py::arg("rate"), py::arg("t0") = 0.0)
+        .def_static(
+            "table",
+            [](const std::vector<Real>& t, const std::vector<Real>& v) { return Schedule::table(t, v); },
+            py::arg("times"), py::arg("values"), "piecewise linear through (times, values), constant outside")
+        .def("__call__", [](const Schedule& s, Real t) { return s(t); })
+        .def("__repr__", [](const Schedule& s) { return "Schedule(" + s.describe() + ")"; });
+
+    py::enum_<WallMode>(m, "WallMode").value("FIXED", WallMode::Fixed).value("PRESSURE", WallMode::Pressure)
+        .value("MOTION", WallMode::Motion);
+
+    // Wall modes (the Wall class itself is bound with the contact law).
+    auto wall = py::class_<Wall>(py::reinterpret_borrow<py::object>(m.attr("Wall")));
+    wall.def("fix", [](Wall& w) { w.mode = WallMode::Fixed; w.velocity = 0; }, "hold the wall where it is")
+        .def(
+            "set_pressure",
+            [](Wall& w, const Schedule& p, Real mass) {
+                Wall copy = w;
+                copy.mode = WallMode::Pressure;
+                copy.pressure = p;
+                copy.mass = mass;
+                copy.validate();
+                w = copy;
+            },
+            py::arg("pressure"), py::arg("mass") = 0.0,
+            "pressure-controlled: pushed inward by p(t) A [1e9 Pa x mm^2]; mass [mg], 0: one layer of particles")
+        .def(
+            "set_motion",
+            [](Wall& w, const Schedule& x) {
+                Wall copy = w;
+                copy.mode = WallMode::Motion;
+                copy.motion = x;
+                copy.validate();
+                w = copy;
+            },
+            py::arg("position"), "prescribed position x(t) [mm]")
+        .def_readonly("mode", &Wall::mode)
+        .def_readonly("mass", &Wall::mass)
+        .def_readonly("pressure", &Wall::pressure)
+        .def_readonly("motion", &Wall::motion)
+        .def_readonly("load", &Wall::load, "force of its contacts pushing it out [1e3 N], last step")
+        .def_readonly("area", &Wall::area, "face area [mm^2], last step")
+        .def_readonly("contacts", &Wall::contacts)
+        .def_property_readonly("stress", &Wall::stress, "load/area, compressive positive [1e9 Pa]");
+
+    py::class_<Engine, std::shared_ptr<Engine>>(m, "Engine", "Base of every engine of Scene.engines.")
+        .def_property_readonly("name", &Engine::name)
+        .def("__repr__", [](const Engine& e) { return e.name() + "()"; });
+    py::class_<ForceResetter, Engine, std::shared_ptr<ForceResetter>>(m, "ForceResetter").def(py::init<>());
+    py::class_<NewtonIntegrator, Engine, std::shared_ptr<NewtonIntegrator>>(m, "NewtonIntegrator",
+                                                                            "Leapfrog; rotation only if torques can arise.")
+        .def(py::init<>());
+    py::class_<WallController, Engine, std::shared_ptr<WallController>>(m, "WallController",
+                                                                        "Moves the walls by their modes.")
+        .def(py::init<>());
+    py::class_<Collider, Engine, std::shared_ptr<Collider>>(m, "Collider", R"doc(
+Linked cells + Verlet list. skin [mm] (0: 0.2 x mean radius); the list is rebuilt when a particle
+moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps (for tests).)doc")
+        .def(py::init([](Real skin, long every) {
+                 auto c = std::make_shared<Collider>();
+                 c->skin = skin;
+                 c->rebuildEvery = every;
+                 return c;
+             }),
+             py::arg("skin") = 0.0, py::arg("rebuild_every") = 0)
+        .def_readwrite("skin", &Collider::skin)
+        .def_readwrite("rebuild_every", &Collider::rebuildEvery)
+        .def_property_readonly("rebuilds", &Collider::rebuilds);
+    py::class_<BackgroundDamping, Engine, std::shared_ptr<BackgroundDamping>>(m, "BackgroundDamping",
+                                                                              "f -= gamma_b v; q -= gamma_br a^2 w")
+        .def(py::init([](Real gb, Real gbr) {
+                 auto e = std::make_shared<BackgroundDamping>();
+                 e->gammaB = gb;
+                 e->gammaBr = gbr;
+                 e->validate();
+                 return e;
+             }),
+             py::arg("gamma_b") = 2e-4, py::arg("gamma_br") = 5e-5)
+        .def_readonly("gamma_b", &BackgroundDamping::gammaB)
+        .def_readonly("gamma_br", &BackgroundDamping::gammaBr);
+    py::class_<Recorder, Engine, std::shared_ptr<Recorder>>(m, "Recorder", R"doc(
+Every `interval` steps one row: t, step, <wall>_position/_load/_stress/_contacts, strain_x/y/z,
+box_x/y/z, ekin_trans, ekin_rot, contacts, coordination, volume_fraction. table(): dict of numpy
+arrays.)doc")
+        .def(py::init([](long interval) {
+                 auto r = std::make_shared<Recorder>();
+                 r->interval = interval;
+                 return r;
+             }),
+             py::arg("interval") = 100)
+        .def_readwrite("interval", &Recorder::interval)
+        .def("record", &Recorder::record, py::arg("scene"), "add one row now")
+        .def("clear", &Recorder::clear)
+        .def("table", [](const Recorder& r) {
+            py::dict d;
+            for (std::size_t c = 0; c < r.columns().size(); ++c)
+                d[py::str(r.columns()[c])] = py::array_t<Real>(r.data()[c].size(), r.data()[c].data());
+            return d;
+        });
+
+    // Functor tags: the interaction loop's dispatch is fixed (one law), the list says which.
+    py::class_<Ig2_Sphere_Sphere_ScGeom>(m, "Ig2_Sphere_Sphere_ScGeom").def(py::init<>());
+    py::class_<Ig2_Wall_Sphere_ScGeom>(m, "Ig2_Wall_Sphere_ScGeom").def(py::init<>());
+    py::class_<Ip2_HealMat_HealMat_HealPhys>(m, "Ip2_HealMat_HealMat_HealPhys").def(py::init<>());
+    py::class_<Law2_ScGeom_HealPhys_Luding>(m, "Law2_ScGeom_HealPhys_Luding").def(py::init<>());
+    py::class_<InteractionLoop, Engine, std::shared_ptr<InteractionLoop>>(m, "InteractionLoop", R"doc(
+InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_HealMat_HealMat_HealPhys()],
+[Law2_ScGeom_HealPhys_Luding()]). general_kernel=True runs the all-effects kernel (for checks).)doc")
+        .def(py::init([](py::list ig2, py::list ip2, py::list law2, bool general) {
+                 auto has = [](const py::list& l, const char* type) {
+                     for (auto o : l)
+                         if (py::str(o.get_type().attr("__name__")).cast<std::string>() == type) return true;
+                     return false;
+                 };
+                 auto require = [&](const py::list& l, const char* type, const char* what) {
+                     if (!has(l, type))
+                         throw py::value_error(std::string("InteractionLoop: ") + what + " must contain " + type + "()");
+                 };
+                 require(ig2, "Ig2_Sphere_Sphere_ScGeom", "the Ig2 list");
+                 require(ip2, "Ip2_HealMat_HealMat_HealPhys", "the Ip2 list");
+                 require(law2, "Law2_ScGeom_HealPhys_Luding", "the Law2 list");
+                 auto e = std::make_shared<InteractionLoop>();
+                 e->wallGeometry = has(ig2, "Ig2_Wall_Sphere_ScGeom");
+                 e->generalKernel = general;
+                 return e;
+             }),
+             py::arg("ig2") = py::list(py::make_tuple(Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom())),
+             py::arg("ip2") = py::list(py::make_tuple(Ip2_HealMat_HealMat_HealPhys())),
+             py::arg("law2") = py::list(py::make_tuple(Law2_ScGeom_HealPhys_Luding())),
+             py::arg("general_kernel") = false)
+        .def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use");
+
+    py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", R"doc(
+Particles, materials, walls, an optional periodic cell and the engine list.
+Units: mm, mg, us. run() executes the engine list in C++.)doc")
+        .def(py::init([] {
+            auto s = std::make_shared<Scene>();
+            s->log = printMessage;
+            return s;
+        }))
+        .def("add_material", &Scene::addMaterial, py::arg("material"), "returns its index")
+        .def_readonly("materials", &Scene::materials)
+        .def(
+            "add_spheres",
+            [](Scene& s, const py::object& pos, const std::vector<Real>& radii, int material, const py::object& vel) {
+                return s.addSpheres(rows3(pos, "positions"), radii, material, rows3(vel, "velocities"));
+            },
+            py::arg("positions"), py::arg("radii"), py::arg("material") = 0, py::arg("velocities") = py::none(),
+            "add spheres (positions (N,3) [mm], radii (N,) [mm]); returns the index of the first")
+        .def("set_box", &Scene::setBox, py::arg("lo"), py::arg("hi"), py::arg("mu") = 0.0, py::arg("kc") = 0.0,
+             "six fixed walls on the faces of [lo, hi]")
+        .def("set_periodic", &Scene::setPeriodic, py::arg("size"))
+        .def_property_readonly("periodic", [](const Scene& s) { return s.cell.enabled; })
+        .def_property_readonly("cell_size", [](const Scene& s) { return s.cell.size; })
+        .def("wall", &Scene::wall, py::arg("name"), py::return_value_policy::reference_internal,
+             "the wall 'x-', 'x+', ... 'z+'")
+        .def_property_readonly(
+            "walls", [](py::object self) {
+                Scene& s = self.cast<Scene&>();
+                py::list l;
+                for (Wall& w : s.walls) l.append(py::cast(&w, py::return_value_policy::reference_internal, self));
+                return l;
+            })
+        .def("box_length", &Scene::boxLength, py::arg("axis"))
+        .def_property(
+            "engines", [](const Scene& s) { return s.engines; },
+            [](Scene& s, const std::vector<std::shared_ptr<Engine>>& e) { s.engines = e; })
+        .def_property(
+            "dt", [](const Scene& s) { return s.dt; },
+            [](Scene& s, Real dt) {
+                requirePositive("dt", dt);
+                s.dt = dt;
+            })
+        .def_readonly("time", &Scene::time)
+        .def_readonly("step", &Scene::step)
+        .def_property(
+            "threads", [](const Scene& s) { return s.threads; },
+            [](Scene& s, int n) {
+                if (n < 1) invalid("threads", n, ">= 1");
+                s.threads = n;
+            })
+        .def_readwrite("force_dt", &Scene::forceDt, "run even above the stability bound of dt (warns)")
+        .def_property_readonly("n", [](const Scene& s) { return s.particles.size(); })
+        .def_property_readonly("pos", [](py::object self) { return view3(self.cast<Scene&>().particles.pos, self); })
+        .def_property_readonly("vel", [](py::object self) { return view3(self.cast<Scene&>().particles.vel, self); })
+        .def_property_readonly("angvel", [](py::object self) { return view3(self.cast<Scene&>().particles.angVel, self); })
+        .def_property_readonly("force", [](py::object self) { return view3(self.cast<Scene&>().particles.force, self); })
+        .def_property_readonly("torque", [](py::object self) { return view3(self.cast<Scene&>().particles.torque, self); })
+        .def_property_readonly("radius", [](py::object self) { return view1(self.cast<Scene&>().particles.radius, self); })
+        .def_property_readonly("mass", [](py::object self) { return view1(self.cast<Scene&>().particles.mass, self); })
+        .def_property_readonly("kc", [](py::object self) { return view1(self.cast<Scene&>().particles.kc, self); })
+        .def_property_readonly("healed", [](py::object self) { return view1(self.cast<Scene&>().particles.healed, self); })
+        .def_property_readonly("material", [](py::object self) { return view1(self.cast<Scene&>().particles.material, self); })
+        .def_property_readonly("contact_pairs",
+                               [](const Scene& s) {
+                                   py::array_t<std::int32_t> a({static_cast<py::ssize_t>(s.contacts.size()), py::ssize_t(2)});
+                                   auto w = a.mutable_unchecked<2>();
+                                   for (std::size_t k = 0; k < s.contacts.size(); ++k) {
+                                       w(k, 0) = s.contacts.pairs[k].i;
+                                       w(k, 1) = s.contacts.pairs[k].j;
+                                   }
+                                   return a;
+                               },
+                               "candidate pairs (i, j) of the neighbour list (a copy)")
+        .def_property_readonly("contact_delta_max", [](py::object self) { return view1(self.cast<Scene&>().contacts.deltaMax, self); })
+        .def_property_readonly("contact_xi", [](py::object self) { return view3(self.cast<Scene&>().contacts.xi, self); },
+                               "tangential springs (M,3); (0,3) when the scene keeps no tangential history")
+        .def_property_readonly("n_contacts", [](const Scene& s) { return s.contacts.touching(); })
+        .def(
+            "_run",
+            [](Scene& s, long steps, py::object poll, long checkEvery) {
+                std::function<bool()> f = [&]() {
+                    if (PyErr_CheckSignals() != 0) throw py::error_already_set();
+                    return !poll.is_none() && poll().cast<bool>();
+                };
+                s.run(steps, f, checkEvery);
+            },
+            py::arg("steps"), py::arg("poll") = py::none(), py::arg("check_every") = 1000)
+        .def("start", &Scene::start, "validate and prepare a run without stepping")
+        .def("active_effects", [](const Scene& s) { return effectsDict(s.effects); },
+             "effects found when the last run started")
+        .def_readonly("messages", &Scene::messages)
+        .def("time_step", [](Scene& s) {
+            s.effects = deriveEffects(s);
+            return timeStepDict(estimateTimeStep(s));
+        }, "tc, the stability bound and the recommended dt from the stiffest reachable branch")
+        .def("save", [](const Scene& s, const std::string& path) { saveState(s, path); }, py::arg("path"),
+             "write the complete state, atomically")
+        .def_static(
+            "load",
+            [](const std::string& path) {
+                std::shared_ptr<Scene> s = loadState(path);
+                s->log = printMessage;
+                return s;
+            },
+            py::arg("path"), "read a state file written by save()");
+
+    m.attr("STATE_FORMAT_VERSION") = kStateFormatVersion;
+}

@@ -135,6 +135,7 @@ Build with the static constructors; call it with a time to evaluate.)doc")
         .def_readonly("motion", &Wall::motion)
         .def_readonly("load", &Wall::load, "force of its contacts pushing it out [1e3 N], last step")
         .def_readonly("area", &Wall::area, "face area [mm^2], last step")
+        .def_readonly("load_position", &Wall::loadPosition, "position at which load was computed [mm]")
         .def_readonly("contacts", &Wall::contacts)
         .def_property_readonly("stress", &Wall::stress, "load/area, compressive positive [1e9 Pa]");
 
@@ -200,8 +201,9 @@ arrays.)doc")
     py::class_<Law2_ScGeom_HealPhys_Luding>(m, "Law2_ScGeom_HealPhys_Luding").def(py::init<>());
     py::class_<InteractionLoop, Engine, std::shared_ptr<InteractionLoop>>(m, "InteractionLoop", R"doc(
 InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_HealMat_HealMat_HealPhys()],
-[Law2_ScGeom_HealPhys_Luding()]). general_kernel=True runs the all-effects kernel (for checks).)doc")
-        .def(py::init([](py::list ig2, py::list ip2, py::list law2, bool general) {
+[Law2_ScGeom_HealPhys_Luding()]). general_kernel=True runs the all-effects kernel (for checks);
+adopt_overlaps=True starts overlaps found at the first run as contacts loaded to min(delta, delta*).)doc")
+        .def(py::init([](py::list ig2, py::list ip2, py::list law2, bool general, bool adopt) {
                  auto has = [](const py::list& l, const char* type) {
                      for (auto o : l)
                          if (py::str(o.get_type().attr("__name__")).cast<std::string>() == type) return true;
@@ -217,12 +219,15 @@ InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_Hea
                  auto e = std::make_shared<InteractionLoop>();
                  e->wallGeometry = has(ig2, "Ig2_Wall_Sphere_ScGeom");
                  e->generalKernel = general;
+                 e->adoptOverlaps = adopt;
                  return e;
              }),
              py::arg("ig2") = py::list(py::make_tuple(Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom())),
              py::arg("ip2") = py::list(py::make_tuple(Ip2_HealMat_HealMat_HealPhys())),
              py::arg("law2") = py::list(py::make_tuple(Law2_ScGeom_HealPhys_Luding())),
-             py::arg("general_kernel") = false)
+             py::arg("general_kernel") = false, py::arg("adopt_overlaps") = false)
+        .def_readwrite("adopt_overlaps", &InteractionLoop::adoptOverlaps,
+                       "start virgin overlaps as contacts loaded to min(delta, delta*) instead of refusing them")
         .def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use");
 
     py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", R"doc(

@@ -54,7 +54,7 @@ void Recorder::record(const Scene& s) {
     if (data_.empty() || data_[0].empty()) box0_ = box;
     std::vector<Real> row = {s.time, static_cast<Real>(s.step)};
     for (const Wall& w : s.walls) {
-        row.push_back(w.position);
+        row.push_back(w.loadPosition);
         row.push_back(w.load);
         row.push_back(w.stress());
         row.push_back(w.contacts);

@@ -107,12 +107,14 @@ void Scene::validate() const {
     if (threads < 1) invalid("threads", threads, ">= 1");
     for (const HealMat& m : materials) m.validate();
     const Particles& p = particles;
+    auto finite = [](const Vector3r& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); };
     for (std::size_t i = 0; i < p.size(); ++i) {
-        requireFinite(row("pos", i), p.pos[i]);
-        requireFinite(row("vel", i), p.vel[i]);
-        requireFinite(row("angvel", i), p.angVel[i]);
-        requirePositive(row("radius", i), p.radius[i]);
-        requireNonNegative(row("kc", i), p.kc[i]);
+        // Cheap tests first; the message (and its string) only for an offender.
+        if (!finite(p.pos[i])) requireFinite(row("pos", i), p.pos[i]);
+        if (!finite(p.vel[i])) requireFinite(row("vel", i), p.vel[i]);
+        if (!finite(p.angVel[i])) requireFinite(row("angvel", i), p.angVel[i]);
+        if (!(p.radius[i] > 0 && std::isfinite(p.radius[i]))) requirePositive(row("radius", i), p.radius[i]);
+        if (!(p.kc[i] >= 0 && std::isfinite(p.kc[i]))) requireNonNegative(row("kc", i), p.kc[i]);
         if (p.material[i] < 0 || p.material[i] >= static_cast<int>(materials.size()))
             invalid(row("material", i), p.material[i], "an index of scene.materials");
     }

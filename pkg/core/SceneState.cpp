@@ -72,8 +72,8 @@ void saveState(const Scene& s, const std::string& path) {
         const Wall& wl = s.walls[k];
         const std::int64_t ints[4] = {wl.axis, wl.side, static_cast<std::int64_t>(wl.mode), wl.contacts};
         w.integers("wall.ints", ints, 4);
-        const Real reals[7] = {wl.position, wl.velocity, wl.mu, wl.kc, wl.mass, wl.load, wl.area};
-        w.reals("wall.reals", reals, 7);
+        const Real reals[8] = {wl.position, wl.velocity, wl.mu, wl.kc, wl.mass, wl.load, wl.area, wl.loadPosition};
+        w.reals("wall.reals", reals, 8);
         saveSchedule(w, "wall.pressure", wl.pressure);
         saveSchedule(w, "wall.motion", wl.motion);
         w.reals("wall.history.delta_max", s.wallContacts[k].deltaMax);
@@ -146,13 +146,13 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
         Wall wl;
         const auto ints = r.integers("wall.ints");
         const auto reals = r.reals("wall.reals");
-        if (ints.size() != 4 || reals.size() != 7) r.fail("wall: bad field sizes");
+        if (ints.size() != 4 || reals.size() != 8) r.fail("wall: bad field sizes");
         wl.axis = static_cast<int>(ints[0]), wl.side = static_cast<int>(ints[1]);
         if (ints[2] < 0 || ints[2] > 2) r.fail("wall: unknown mode");
         wl.mode = static_cast<WallMode>(ints[2]);
         wl.contacts = static_cast<int>(ints[3]);
         wl.position = reals[0], wl.velocity = reals[1], wl.mu = reals[2], wl.kc = reals[3];
-        wl.mass = reals[4], wl.load = reals[5], wl.area = reals[6];
+        wl.mass = reals[4], wl.load = reals[5], wl.area = reals[6], wl.loadPosition = reals[7];
         wl.pressure = loadSchedule(r, "wall.pressure");
         wl.motion = loadSchedule(r, "wall.motion");
         WallContacts wc;

@@ -28,6 +28,7 @@ struct Wall {
     Schedule motion;       // motion mode: position x(t) [mm]
 
     // Measured by the interaction loop every step.
+    Real loadPosition = 0; // the position at which `load` was computed (before the wall moved) [mm]
     Real load = 0;         // Σ f_n over the wall's contacts: the force pushing it outward [1e3 N]
     Real area = 0;         // current face area, the product of the other two box edges [mm²]
     int contacts = 0;      // number of touching particles

@@ -39,10 +39,12 @@ void Collider::load(StateReader& r) {
 void InteractionLoop::save(StateWriter& w) const {
     w.integer("interaction_loop.general_kernel", generalKernel);
     w.integer("interaction_loop.wall_geometry", wallGeometry);
+    w.integer("interaction_loop.adopt_overlaps", adoptOverlaps);
 }
 void InteractionLoop::load(StateReader& r) {
     generalKernel = r.integer("interaction_loop.general_kernel") != 0;
     wallGeometry = r.integer("interaction_loop.wall_geometry") != 0;
+    adoptOverlaps = r.integer("interaction_loop.adopt_overlaps") != 0;
 }
 
 void BackgroundDamping::save(StateWriter& w) const {

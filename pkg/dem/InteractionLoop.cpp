@@ -1,5 +1,6 @@
 #include "InteractionLoop.hpp"
 
+#include <algorithm>
 #include <sstream>
 #include <stdexcept>
 
@@ -98,10 +99,10 @@ void InteractionLoop::start(Scene& scene) {
     }
 }
 
-void InteractionLoop::checkInitialOverlaps(const Scene& scene) const {
+void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     // A virgin contact (no history) deeper than δ* is a placement error, not physics.
     const Particles& p = scene.particles;
-    const ContactStore& c = scene.contacts;
+    ContactStore& c = scene.contacts;
     for (std::size_t k = 0; k < c.size(); ++k) {
         if (c.deltaMax[k] > 0) continue;
         const Pair& pr = c.pairs[k];
@@ -111,11 +112,14 @@ void InteractionLoop::checkInitialOverlaps(const Scene& scene) const {
         const Real ai = p.radius[pr.i], aj = p.radius[pr.j];
         const Real delta = ai + aj - rij.norm();
         const Real deltaStar = unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]].deltaStar * 2 * ai * aj / (ai + aj);
-        if (delta > deltaStar) {
+        if (adoptOverlaps && delta > 0) {
+            c.deltaMax[k] = std::min(delta, deltaStar);
+        } else if (delta > deltaStar) {
             std::ostringstream s;
             s.precision(6);
             s << "particles " << pr.i << " and " << pr.j << " overlap by " << delta << " > delta* = " << deltaStar
-              << " without contact history: place them apart (overlap below delta*)";
+              << " without contact history: place them apart (overlap below delta*), or start such overlaps"
+              << " as contacts loaded to delta* with InteractionLoop(adopt_overlaps=True)";
             throw std::invalid_argument(s.str());
         }
     }
@@ -125,11 +129,13 @@ void InteractionLoop::checkInitialOverlaps(const Scene& scene) const {
             if (scene.wallContacts[w].deltaMax[i] > 0) continue;
             const Real delta = p.radius[i] - (p.pos[i][wall.axis] - wall.position) * wall.inwardSign();
             const Real deltaStar = unitWallPhys_[w * nMat_ + p.material[i]].deltaStar * 2 * p.radius[i];
-            if (delta > deltaStar) {
+            if (adoptOverlaps && delta > 0) {
+                scene.wallContacts[w].deltaMax[i] = std::min(delta, deltaStar);
+            } else if (delta > deltaStar) {
                 std::ostringstream s;
                 s.precision(6);
                 s << "particle " << i << " overlaps wall " << wall.name() << " by " << delta << " > delta* = "
-                  << deltaStar << " without contact history: move it inside";
+                  << deltaStar << " without contact history: move it inside (or use adopt_overlaps=True)";
                 throw std::invalid_argument(s.str());
             }
         }
@@ -140,7 +146,7 @@ template <class Fx>
 void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
-    const bool tang = Fx::friction;
+    const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     const long nPairs = static_cast<long>(c.size());
     const std::size_t nm = nMat_;
     auto unit = [&](const Pair& pr) -> const HealPhys& {
@@ -203,7 +209,7 @@ void InteractionLoop::wallForces(Scene& s) {
     Particles& p = s.particles;
     const long n = static_cast<long>(p.size());
     const std::size_t nw = s.walls.size();
-    const bool tang = Fx::friction;
+    const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     if (nw > 0) {
 #pragma omp parallel for schedule(static) num_threads(s.threads) if (s.threads > 1)
@@ -248,6 +254,7 @@ void InteractionLoop::wallForces(Scene& s) {
             count += s.wallContacts[w].deltaMax[i] > 0;
         }
         wall.load = sum;
+        wall.loadPosition = wall.position;
         wall.contacts = count;
         wall.area = s.boxLength((wall.axis + 1) % 3) * s.boxLength((wall.axis + 2) % 3);
     }

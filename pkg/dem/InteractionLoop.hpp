@@ -20,6 +20,10 @@ class InteractionLoop : public Engine {
 public:
     bool generalKernel = false;  // run the all-effects kernel whatever the scene has (for tests)
     bool wallGeometry = true;    // an Ig2_Wall_Sphere_ScGeom functor was given (needed with walls)
+    // A virgin contact overlapping by more than δ* when a run starts is refused (a placement
+    // error) unless this is set: then every virgin overlap becomes a contact loaded to
+    // δmax = min(δ, δ*), e.g. for a packing made by another code.
+    bool adoptOverlaps = false;
 
     std::string name() const override { return "InteractionLoop"; }
     void start(Scene& scene) override;
@@ -34,7 +38,7 @@ private:
     void step(Scene& scene);
     template <class Fx>
     void wallForces(Scene& scene);
-    void checkInitialOverlaps(const Scene& scene) const;
+    void checkInitialOverlaps(Scene& scene) const;
 
     using Kernel = void (InteractionLoop::*)(Scene&);
     Kernel kernel_ = nullptr;

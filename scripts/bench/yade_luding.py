@@ -55,9 +55,20 @@ Model (units as in the packing: mm, density 2, so masses ~1e-6):
   |v| x the smallest radius (0.5 x 0.003 = 1.5e-3 mm here, ~15 % of a mean diameter, like a
   LAMMPS skin of 0.15 d). Bounds are enlarged by that much and the collider only re-runs
   once a particle has moved farther than that, so with a static packing the collider runs
-  once at start and never during timing (reported as ``collider_runs_timed``). The price is
-  that the interaction container also holds non-real (potential) pairs, ~3 per real
-  contact with -0.5 (``n_interactions``), which InteractionLoop visits every step.
+  at start, once more (called by hand) right after warm-up, and normally never during
+  timing (``collider_runs_timed``; an occasional 1 comes from a rattler that has wandered
+  1.5e-3 and costs about one step). The price is that the interaction container also holds
+  non-real (potential) pairs, ~2-3 per real contact with -0.5 (``n_interactions``), which
+  InteractionLoop visits every step; -0.1 is a few % faster per step on 1728 particles
+  (noisy) but re-runs the collider every ~1000 steps, -0.2 about every 7000.
+
+Timing: ``O.run(steps, True)`` returns through YADE's ``O.wait()``, which polls about every
+40 ms, so each rep carries up to ~40 ms of slack: negligible for the default 20000 steps
+(~20 s per rep), up to ~2 % for ``--steps 2000`` on 1728 particles.
+
+Scaling: per-step cost grows faster than N in YADE here (tile 2: ~20 ms/step, ~2.5x the
+ns per contact-step of tile 1, with no collider runs and the same with verletDist -0.1;
+the profile is the ordinary Ig2/Law2/ScGeom functions, so probably cache misses).
 
 The packing file has no contact history, so contacts are recreated fresh from the positions
 (Luding: on the k1 loading branch; shear forces zero). Stress is therefore ~2.5 instead of 2
@@ -241,6 +252,7 @@ def main(argv):
     sys.stdout.flush()
 
     coll = O.engines[1]
+    coll()  # refresh bounds / potential pairs once, so timing starts from fresh Verlet lists
     coll_before = coll.numAction
     p0 = positions()
     ms = timed_runs(args.steps, args.reps)

@@ -1,0 +1,79 @@
+"""Bit-identical results: across thread counts, neighbour-list rebuild frequencies, kernels,
+repeated runs, and an interruption through a state file."""
+import numpy as np
+import pytest
+
+import healdem
+from scenes import periodic_packing
+
+STATE = ("pos", "vel", "angvel", "force", "kc")
+
+
+def snapshot(s):
+    return {name: getattr(s, name).copy() for name in STATE} | {"time": s.time, "step": s.step}
+
+
+def assert_identical(a, b):
+    for name in STATE:
+        assert np.array_equal(a[name], b[name]), f"{name} differs"
+    assert a["time"] == b["time"] and a["step"] == b["step"]
+
+
+def dynamic(threads=1, steps=400, **kw):
+    s = periodic_packing(velocity=0.05, spin=20.0, damping=healdem.BackgroundDamping(), **kw)
+    s.threads = threads
+    s.run(steps)
+    return s
+
+
+def test_same_numbers_for_one_and_two_threads_and_from_run_to_run():
+    one = snapshot(dynamic(threads=1))
+    assert_identical(one, snapshot(dynamic(threads=1)))
+    assert_identical(one, snapshot(dynamic(threads=2)))
+
+
+def test_history_survives_neighbour_list_rebuilds():
+    every = dynamic(collider=healdem.Collider(rebuild_every=1))
+    rare = dynamic()
+    assert every.engines[1].rebuilds >= 400 and rare.engines[1].rebuilds < 20
+    assert_identical(snapshot(every), snapshot(rare))
+
+
+def test_run_in_pieces_equals_one_run():
+    pieces = periodic_packing(velocity=0.05, spin=20.0)
+    for _ in range(4):
+        pieces.run(100)
+    whole = periodic_packing(velocity=0.05, spin=20.0)
+    whole.run(400)
+    assert_identical(snapshot(pieces), snapshot(whole))
+
+
+@pytest.mark.parametrize("material", [
+    healdem.HealMat(kc=0.0, mu=0.0),              # no adhesion, no friction
+    healdem.HealMat(kc=0.0),                      # friction without adhesion
+    healdem.HealMat(mu=0.0, gamma_n=0.0),         # adhesion, no friction, no viscosity
+])
+def test_specialised_kernels_give_the_numbers_of_the_general_one(material):
+    def run(general):
+        s = periodic_packing(material, velocity=0.05, general=general)
+        s.run(300)
+        return s
+
+    special, general = run(False), run(True)
+    assert special.engines[2].kernel != "general" and general.engines[2].kernel == "general"
+    assert_identical(snapshot(special), snapshot(general))
+
+
+def test_save_and_resume_is_bit_identical(tmp_path):
+    uninterrupted = dynamic(steps=400)
+    first = dynamic(steps=150)
+    path = tmp_path / "state.hdem"
+    first.save(str(path))
+    assert [p.name for p in tmp_path.iterdir()] == ["state.hdem"]  # no temporary left behind
+    resumed = healdem.Scene.load(str(path))
+    assert [e.name for e in resumed.engines] == [e.name for e in first.engines]
+    resumed.run(250)
+    assert_identical(snapshot(uninterrupted), snapshot(resumed))
+    np.testing.assert_array_equal(uninterrupted.contact_pairs, resumed.contact_pairs)
+    np.testing.assert_array_equal(uninterrupted.contact_delta_max, resumed.contact_delta_max)
+    np.testing.assert_array_equal(uninterrupted.contact_xi, resumed.contact_xi)

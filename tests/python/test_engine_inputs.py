@@ -1,0 +1,170 @@
+"""Bad input fails loudly, naming the value; the effect set is what the scene has; state files
+refuse anything but a complete file of their version; the time step is checked."""
+import math
+import struct
+
+import numpy as np
+import pytest
+
+import healdem
+from scenes import engines, lattice_in_box, periodic_packing
+
+
+def two_spheres(distance, material=None):
+    s = healdem.Scene()
+    s.add_material(material or healdem.HealMat())
+    s.add_spheres([[0, 0, 0], [distance, 0, 0]], [0.005, 0.005])
+    s.engines = engines()
+    return s
+
+
+def test_empty_scene_is_refused():
+    s = healdem.Scene()
+    s.engines = engines()
+    with pytest.raises(ValueError, match="empty scene"):
+        s.run(1)
+
+
+def test_nan_position_is_refused_by_index():
+    s = lattice_in_box(2)
+    s.engines = engines()
+    s.pos[3, 1] = np.nan
+    with pytest.raises(ValueError, match=r"pos\[3\]\[1\] = nan is invalid"):
+        s.run(1)
+    with pytest.raises(ValueError, match=r"positions\[0\]\[2\] = inf"):
+        s.add_spheres([[0, 0, np.inf]], [0.005])
+    with pytest.raises(ValueError, match=r"radii\[1\] = -0.001 is invalid: must be > 0"):
+        s.add_spheres([[0, 0, 0.01], [0, 0.01, 0.01]], [0.005, -0.001])
+
+
+def test_particle_outside_the_walls_is_refused():
+    s = lattice_in_box(2)
+    s.engines = engines()
+    s.pos[0, 0] = -0.001
+    with pytest.raises(ValueError, match=r"particle 0 at .* is outside wall x-"):
+        s.run(1)
+
+
+def test_overlap_beyond_delta_star_is_refused_unless_adopted():
+    delta_star = 2 * 0.05 * 0.005  # k2/(k2-k1) φf a12
+    s = two_spheres(0.010 - 2 * delta_star)
+    with pytest.raises(ValueError, match=r"particles 0 and 1 overlap by 0.001 > delta\* = 0.0005"):
+        s.run(1)
+    fine = two_spheres(0.010 - 0.5 * delta_star)
+    fine.run(1)
+    adopted = two_spheres(0.010 - 2 * delta_star)
+    adopted.engines[2].adopt_overlaps = True
+    adopted.run(1)
+    assert adopted.contact_delta_max[0] == pytest.approx(delta_star)
+
+
+def test_time_step_above_the_bound_is_refused_then_forced_with_a_warning():
+    s = two_spheres(0.0099)
+    info = s.time_step()
+    m12 = s.mass[0] / 2
+    assert info["tc"] == pytest.approx(math.pi * math.sqrt(m12 / 5.0), rel=1e-12)
+    assert info["dt_recommended"] == pytest.approx(info["tc"] / 100)
+    s.dt = 1.5 * info["dt_stable"]
+    with pytest.raises(ValueError, match=r"dt = .* is above the stability bound .* set by k2"):
+        s.run(1)
+    s.force_dt = True
+    s.run(1)
+    assert any(m.startswith("WARNING: dt =") for m in s.messages)
+
+
+def test_very_strong_wall_adhesion_sets_the_time_step():
+    s = lattice_in_box(2)
+    s.wall("x-").kc = 1e4
+    info = s.time_step()
+    assert info["stiffest"] == "kc_wall (adhesive branch) of wall x-"
+    assert info["tc"] == pytest.approx(math.pi * math.sqrt(s.mass.min() / 1e4), rel=1e-12)
+
+
+def test_frictionless_non_adhesive_scene_keeps_no_tangential_history_nor_rotation():
+    s = periodic_packing(healdem.HealMat(kc=0.0, mu=0.0), velocity=0.05, spin=20.0)
+    w0 = s.angvel.copy()
+    s.run(200)
+    fx = s.active_effects()
+    assert not fx["friction"] and not fx["adhesion"] and not fx["rotation"]
+    assert fx["normal_viscosity"]
+    assert s.engines[2].kernel == "normal-viscosity"
+    assert s.contact_xi.shape == (0, 3)
+    assert np.array_equal(s.angvel, w0)  # not integrated
+    assert s.messages[0] == "healdem: active effects: normal-viscosity (1 thread)"
+
+
+def test_friction_brings_tangential_history_and_rotation():
+    s = periodic_packing(healdem.HealMat(kc=0.0), velocity=0.05)
+    s.run(50)
+    fx = s.active_effects()
+    assert fx["friction"] and fx["rotation"] and not fx["adhesion"]
+    assert s.contact_xi.shape == (len(s.contact_pairs), 3)
+    assert np.abs(s.contact_xi).max() > 0 and np.abs(s.angvel).max() > 0
+
+
+def test_wall_adhesion_alone_switches_adhesion_on():
+    s = lattice_in_box(2, material=healdem.HealMat(kc=0.0, mu=0.0))
+    s.engines = engines()
+    s.run(1)
+    assert not s.active_effects()["adhesion"]
+    s.wall("x+").kc = 100.0
+    s.run(1)
+    assert s.active_effects()["adhesion"]
+
+
+@pytest.fixture
+def state_file(tmp_path):
+    s = periodic_packing(velocity=0.01)
+    s.run(20)
+    path = tmp_path / "state.hdem"
+    s.save(str(path))
+    return path
+
+
+def test_truncated_state_file_is_refused(state_file):
+    data = state_file.read_bytes()
+    state_file.write_bytes(data[: len(data) // 2])
+    with pytest.raises(RuntimeError, match="refused: truncated"):
+        healdem.Scene.load(str(state_file))
+
+
+def test_corrupt_state_file_is_refused(state_file):
+    data = bytearray(state_file.read_bytes())
+    data[len(data) // 2] ^= 0x01
+    state_file.write_bytes(bytes(data))
+    with pytest.raises(RuntimeError, match="checksum mismatch"):
+        healdem.Scene.load(str(state_file))
+
+
+def test_state_file_of_another_version_is_refused(state_file):
+    data = bytearray(state_file.read_bytes())
+    data[8:12] = struct.pack("<I", healdem.STATE_FORMAT_VERSION + 1)
+    state_file.write_bytes(bytes(data))
+    with pytest.raises(RuntimeError, match=r"format version 2, this healdem reads version 1"):
+        healdem.Scene.load(str(state_file))
+
+
+def test_other_files_are_refused(tmp_path):
+    path = tmp_path / "not-a-state"
+    path.write_text("import os\n")
+    with pytest.raises(RuntimeError, match="not a healdem state file"):
+        healdem.Scene.load(str(path))
+    with pytest.raises(RuntimeError, match="cannot write state file"):
+        periodic_packing().save(str(tmp_path / "missing-folder" / "x.hdem"))
+
+
+def test_saved_walls_keep_their_modes(tmp_path):
+    s = lattice_in_box(2)
+    s.wall("x+").set_pressure(healdem.Schedule.cosine_ramp(0.0, 0.5, 0.0, 1.0), mass=3e-6)
+    s.wall("y-").set_motion(healdem.Schedule.table([0.0, 1.0], [0.0, 0.01]))
+    s.wall("z-").mu, s.wall("z-").kc = 0.3, 20.0
+    s.engines = engines()
+    s.run(10)
+    path = tmp_path / "walls.hdem"
+    s.save(str(path))
+    back = healdem.Scene.load(str(path))
+    for a, b in zip(s.walls, back.walls):
+        assert (a.name, a.mode, a.position, a.velocity, a.mu, a.kc, a.mass) == (b.name, b.mode, b.position,
+                                                                                 b.velocity, b.mu, b.kc, b.mass)
+    assert back.wall("x+").pressure(0.5) == s.wall("x+").pressure(0.5)
+    assert back.wall("y-").motion(0.25) == pytest.approx(0.0025)

@@ -320,6 +320,7 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
         .def("active_effects", [](const Scene& s) { return effectsDict(s.effects); },
              "effects found when the last run started")
         .def_readonly("messages", &Scene::messages)
+        .def_readwrite("log", &Scene::log, "called with each message of a run start (default: print); None: silent")
         .def("time_step", [](Scene& s) {
             s.effects = deriveEffects(s);
             return timeStepDict(estimateTimeStep(s));

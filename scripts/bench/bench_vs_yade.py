@@ -1,0 +1,163 @@
+#!/usr/bin/python3
+"""healdem against Debian's YADE 2023.02a, side by side in one invocation (doc/performance.md).
+
+Both engines run the shared reference packing (../shared/bench/packing_1728_periodic.txt, 1728
+spheres, periodic, ~5,930 contacts) statically with Δt = 5e-6 and Luding's law: healdem's
+Law2_ScGeom_HealPhys_Luding with every effect on, YADE's Law2_ScGeom_LudingPhys_Basic
+(scripts/bench/yade_luding.py). Each configuration runs in a fresh process: warm-up steps, then
+`reps` timed runs of `steps` steps. Also measured: healdem with reduced effect sets (what each
+effect costs), 1 vs 2 threads, and N scaling by tiling the periodic packing K³ times
+(1.7e3, 1.4e4, 1.1e5 particles) with peak memory per particle.
+
+    /usr/bin/python3 scripts/bench/bench_vs_yade.py [--steps 20000] [--warmup 2000] [--reps 3]
+                                                   [--quick] [--out results.json]
+
+The last line printed is one JSON object (n_particles, n_contacts, threads, healdem_ms_per_step,
+yade_ms_per_step, ...).
+"""
+import argparse
+import json
+import os
+import pathlib
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import time
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+PACKING = ROOT.parent / "shared" / "bench" / "packing_1728_periodic.txt"
+
+# Effect sets: the material keyword arguments that switch effects off.
+EFFECT_SETS = {
+    "full law": {},
+    "no friction": {"mu": 0.0},
+    "no adhesion": {"kc": 0.0},
+    "no viscosity": {"gamma_n": 0.0, "gamma_t": 0.0},
+    "elastic-plastic only": {"mu": 0.0, "kc": 0.0, "gamma_n": 0.0, "gamma_t": 0.0},
+}
+
+
+def read_packing(path, tile):
+    import numpy as np
+
+    with open(path) as f:
+        box = np.array([float(x) for x in f.readline().split("L=")[1].split("(")[0].split()])
+    data = np.loadtxt(path)
+    shifts = np.array([[i, j, k] for i in range(tile) for j in range(tile) for k in range(tile)], dtype=float)
+    pos = (data[None, :, :3] + shifts[:, None, :] * box).reshape(-1, 3)
+    radii = np.tile(data[:, 3], len(shifts))
+    return pos, radii, box * tile
+
+
+def worker(cfg):
+    """One healdem configuration in this (fresh) process; returns a dict of measurements."""
+    base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    sys.path.insert(0, str(ROOT / "build" / "python"))
+    import healdem
+
+    pos, radii, box = read_packing(cfg["packing"], cfg["tile"])
+    s = healdem.Scene()
+    s.log = None
+    s.add_material(healdem.HealMat(**cfg["material"]))
+    s.add_spheres(pos, radii)
+    s.set_periodic(box)
+    s.dt = cfg["dt"]
+    s.threads = cfg["threads"]
+    collider = healdem.Collider()
+    s.engines = [healdem.ForceResetter(), collider, healdem.InteractionLoop(), healdem.NewtonIntegrator()]
+    s.run(cfg["warmup"])
+    rebuilds0 = collider.rebuilds
+    times = []
+    for _ in range(cfg["reps"]):
+        t0 = time.perf_counter()
+        s.run(cfg["steps"])
+        times.append((time.perf_counter() - t0) / cfg["steps"] * 1e3)
+    peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    ms = statistics.median(times)
+    return {
+        "engine": "healdem", "effects": s.engines[2].kernel, "n_particles": s.n, "n_contacts": int(s.n_contacts),
+        "pairs": len(s.contact_pairs), "threads": s.threads, "ms_per_step": times, "ms_per_step_median": ms,
+        "ns_per_contact_step": ms * 1e6 / s.n_contacts, "ns_per_particle_step": ms * 1e6 / s.n,
+        "rebuilds_while_timed": collider.rebuilds - rebuilds0,
+        "peak_bytes_per_particle": (peak_kib - base_rss) * 1024 / s.n,
+    }
+
+
+def run_worker(cfg):
+    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(cfg)], capture_output=True, text=True,
+                         check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def run_yade(args, threads, tile=1):
+    cmd = ["yade", "-j", str(threads), "-n", "-x", str(ROOT / "scripts" / "bench" / "yade_luding.py"),
+           "--packing", str(args.packing), "--tile", str(tile), "--threads", str(threads), "--dt", str(args.dt),
+           "--warmup", str(args.warmup), "--steps", str(args.steps), "--reps", str(args.reps)]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd="/tmp")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--worker", help=argparse.SUPPRESS)
+    ap.add_argument("--packing", type=pathlib.Path, default=PACKING)
+    ap.add_argument("--dt", type=float, default=5e-6)
+    ap.add_argument("--steps", type=int, default=20000)
+    ap.add_argument("--warmup", type=int, default=2000)
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--quick", action="store_true", help="2000 steps, 1 rep, no tile-4 run (a smoke test)")
+    ap.add_argument("--out", type=pathlib.Path, help="also write all results as JSON here")
+    args = ap.parse_args()
+    if args.worker:
+        print(json.dumps(worker(json.loads(args.worker))))
+        return
+    if args.quick:
+        args.steps, args.warmup, args.reps = 2000, 500, 1
+
+    def cfg(material=None, threads=1, tile=1, steps=None):
+        return {"packing": str(args.packing), "tile": tile, "material": material or {}, "threads": threads,
+                "dt": args.dt, "warmup": args.warmup, "steps": steps or args.steps, "reps": args.reps}
+
+    print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores; "
+          f"dt = {args.dt}, {args.steps} timed steps x {args.reps} after {args.warmup} warm-up")
+    results = {"yade": {}, "healdem": {}, "effects": {}, "scaling": {}}
+    for threads in (1, 2):
+        results["yade"][threads] = run_yade(args, threads)
+        results["healdem"][threads] = run_worker(cfg(threads=threads))
+        y, h = results["yade"][threads], results["healdem"][threads]
+        print(f"{threads} thread(s): healdem {h['ms_per_step_median']:.4f} ms/step "
+              f"({h['ns_per_contact_step']:.1f} ns/contact-step, {h['n_contacts']} contacts), "
+              f"YADE {y['ms_per_step_median']:.4f} ms/step ({y['ns_per_contact_step']:.1f} ns, "
+              f"{y['n_contacts']} contacts): healdem/YADE time ratio {h['ms_per_step_median'] / y['ms_per_step_median']:.3f}"
+              f" (healdem {y['ms_per_step_median'] / h['ms_per_step_median']:.2f}x faster)")
+    h1, h2 = results["healdem"][1], results["healdem"][2]
+    print(f"healdem 2 threads vs 1: {h1['ms_per_step_median'] / h2['ms_per_step_median']:.2f}x")
+    for name, material in EFFECT_SETS.items():
+        r = run_worker(cfg(material))
+        results["effects"][name] = r
+        print(f"effects '{name}' ({r['effects']}): {r['ms_per_step_median']:.4f} ms/step, "
+              f"{r['ns_per_contact_step']:.1f} ns/contact-step")
+    for tile in ((1, 2) if args.quick else (1, 2, 4)):
+        steps = max(200, args.steps // tile**3)
+        r = run_worker(cfg(tile=tile, steps=steps))
+        results["scaling"][tile] = r
+        print(f"N = {r['n_particles']}: {r['ns_per_particle_step']:.1f} ns/particle-step, "
+              f"peak {r['peak_bytes_per_particle']:.0f} bytes/particle ({steps} steps)")
+    if args.out:
+        args.out.write_text(json.dumps(results, indent=1) + "\n")
+    y1 = results["yade"][1]
+    print(json.dumps({
+        "n_particles": h1["n_particles"], "n_contacts": h1["n_contacts"], "threads": 1,
+        "healdem_ms_per_step": h1["ms_per_step_median"], "yade_ms_per_step": y1["ms_per_step_median"],
+        "healdem_ns_per_contact_step": h1["ns_per_contact_step"], "yade_ns_per_contact_step": y1["ns_per_contact_step"],
+        "speedup_vs_yade": y1["ms_per_step_median"] / h1["ms_per_step_median"],
+        "healdem_2_threads_ms_per_step": h2["ms_per_step_median"],
+        "yade_2_threads_ms_per_step": results["yade"][2]["ms_per_step_median"],
+        "thread_speedup": h1["ms_per_step_median"] / h2["ms_per_step_median"],
+    }))
+
+
+if __name__ == "__main__":
+    main()

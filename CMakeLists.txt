@@ -12,6 +12,13 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# healdem is built on the machine that runs it (scripts/setup.sh), so it may use all of that
+# machine's instructions (AVX2/FMA: about 8 % faster contact loops, doc/performance.md). Turn off
+# to build a binary for other machines.
+option(HEALDEM_NATIVE "Compile for this machine's CPU (-march=native)" ON)
+if(HEALDEM_NATIVE)
+  add_compile_options(-march=native)
+endif()
 
 # Debian's interpreter, the one Debian's python3-* packages and YADE use; the python3 first on
 # PATH may be another one without them.
@@ -31,6 +38,8 @@ add_library(healdem_core STATIC ${HEALDEM_CORE_SOURCES})
 target_include_directories(healdem_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/pkg)
 target_link_libraries(healdem_core PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 target_compile_definitions(healdem_core PUBLIC HEALDEM_VERSION="${PROJECT_VERSION}")
+# sqrt without the errno branch (healdem never reads errno from math functions).
+target_compile_options(healdem_core PUBLIC -fno-math-errno)
 
 # The Python package, assembled in the build tree (build/python/healdem) so that tests can run
 # against exactly what was just built, and installed where /usr/bin/python3 (and yade) look.

@@ -7,13 +7,13 @@
 
 namespace healdem {
 
-inline void leapfrogTranslate(Vector3r& x, Vector3r& v, const Vector3r& force, Real invMass, Real dt) {
+HEALDEM_INLINE void leapfrogTranslate(Vector3r& x, Vector3r& v, const Vector3r& force, Real invMass, Real dt) {
     v += force * (invMass * dt);
     x += v * dt;
 }
 
 // Spheres: isotropic inertia, so the angular velocity needs no orientation.
-inline void leapfrogRotate(Vector3r& w, const Vector3r& torque, Real invInertia, Real dt) {
+HEALDEM_INLINE void leapfrogRotate(Vector3r& w, const Vector3r& torque, Real invInertia, Real dt) {
     w += torque * (invInertia * dt);
 }
 

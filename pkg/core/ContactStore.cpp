@@ -16,6 +16,7 @@ void ContactStore::merge(std::vector<Pair> fresh) {
     pairs = std::move(fresh);
     deltaMax = std::move(dm);
     xi = std::move(x);
+    ++version;
 }
 
 void ContactStore::buildAdjacency(std::size_t nParticles) {

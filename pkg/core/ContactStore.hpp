@@ -22,6 +22,7 @@ struct ContactStore {
     std::vector<Real> deltaMax;      // 0 for a pair not touching
     std::vector<Vector3r> xi;        // empty unless tangential history is kept
     bool tangential = false;         // keep ξ (the scene has friction)
+    std::uint64_t version = 0;       // changes whenever the pair list does (caches key on it)
 
     // Per-particle adjacency (CSR) into `pairs`, in increasing pair index: used to gather
     // per-pair forces in a fixed order when several threads compute them.

@@ -3,6 +3,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>  // cross products
 
+// The contact kernels are small functions called per contact per step; the compiler's inlining
+// budget runs out inside the effect-specialised loops, so they are forced inline.
+#define HEALDEM_INLINE inline __attribute__((always_inline))
+
 namespace healdem {
 
 using Real = double;

@@ -13,41 +13,50 @@ namespace healdem {
 namespace {
 
 // The contact history of pair/wall slot k as the law sees it.
-inline HealHistory loadHistory(const std::vector<Real>& dm, const std::vector<Vector3r>& xi, std::size_t k,
+HEALDEM_INLINE HealHistory loadHistory(const std::vector<Real>& dm, const std::vector<Vector3r>& xi, std::size_t k,
                                bool tangential) {
     HealHistory h;
     h.deltaMax = dm[k];
     if (tangential) h.xi = xi[k];
     return h;
 }
-inline void storeHistory(std::vector<Real>& dm, std::vector<Vector3r>& xi, std::size_t k, bool tangential,
+HEALDEM_INLINE void storeHistory(std::vector<Real>& dm, std::vector<Vector3r>& xi, std::size_t k, bool tangential,
                          const HealHistory& h) {
     dm[k] = h.deltaMax;
     if (tangential) xi[k] = h.xi;
 }
 
-// Force on i and torques on i and j of one particle pair; false if not touching.
-template <class Fx>
-inline bool pairForce(const Scene& s, const Pair& pr, const HealPhys& unit, HealHistory& h, Vector3r& f,
-                      Vector3r& ti, Vector3r& tj) {
-    const Particles& p = s.particles;
-    Vector3r rij = p.pos[pr.i] - p.pos[pr.j];
-    if (s.cell.enabled)
-        for (int a = 0; a < 3; ++a) rij[a] += pr.shift[a] * s.cell.size[a];
-    const Real sumR = p.radius[pr.i] + p.radius[pr.j];
-    if (rij.squaredNorm() >= sumR * sumR) {
-        h = HealHistory();  // not touching: no force, no history (MODEL.md normal step 6)
-        return false;
+// The constants of pair k in `phys`: the material pair's Ip2 mix, copied only when the material
+// pair differs from the previous pair's (`last`), and the pair's own δ* and slope.
+HEALDEM_INLINE void pairPhys(const std::vector<HealPhys>& unitPhys, std::size_t m, Real deltaStar, Real slope,
+                             HealPhys& phys, std::size_t& last) {
+    if (m != last) {
+        phys = unitPhys[m];
+        last = m;
     }
+    phys.deltaStar = deltaStar;
+    phys.plasticSlope = slope;
+}
+
+// r_ij = r_i - r_j of a candidate pair (with its periodic image shift, if any); true if touching.
+HEALDEM_INLINE bool pairTouches(const Particles& p, const Pair& pr, const Vector3r* shift, Vector3r& rij) {
+    rij = p.pos[pr.i] - p.pos[pr.j];
+    if (shift) rij += *shift;
+    const Real sumR = p.radius[pr.i] + p.radius[pr.j];
+    return rij.squaredNorm() < sumR * sumR;
+}
+
+// Force on i and torques on i and j of a touching pair; false if its centres coincide (no normal;
+// unreachable after validation, which refuses overlaps beyond δ*).
+template <class Fx>
+HEALDEM_INLINE bool pairContact(const Scene& s, const Pair& pr, const Vector3r& rij, const HealPhys& phys,
+                                HealHistory& h, Vector3r& f, Vector3r& ti, Vector3r& tj) {
+    const Particles& p = s.particles;
     ScGeom g{};
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
-    // Coincident centres have no normal; validation makes them unreachable (overlap > δ*).
     if (!Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, p.radius[pr.i], p.radius[pr.j], p.vel[pr.i],
-                                                              p.vel[pr.j], p.angVel[pr.i], p.angVel[pr.j], g)) {
-        h = HealHistory();
+                                                              p.vel[pr.j], p.angVel[pr.i], p.angVel[pr.j], g))
         return false;
-    }
-    const HealPhys phys = scaleToContact(unit, g.a12);
     const Real kc = Fx::adhesion ? contactKc(p.kc[pr.i], p.kc[pr.j]) : Real(0);
     LudingForce lf;
     Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
@@ -59,6 +68,15 @@ inline bool pairForce(const Scene& s, const Pair& pr, const HealPhys& unit, Heal
         tj = -g.armJ * nxft;  // q_j = -a'_j n × f_t
     }
     return true;
+}
+
+// A pair that does not touch has no force and no history (MODEL.md normal step 6); most
+// candidates are already clear, so write only when there is something to drop.
+HEALDEM_INLINE void dropHistory(ContactStore& c, std::size_t k, bool tangential) {
+    if (c.deltaMax[k] != 0) {
+        c.deltaMax[k] = 0;
+        if (tangential) c.xi[k].setZero();
+    }
 }
 
 }  // namespace
@@ -76,6 +94,7 @@ void InteractionLoop::start(Scene& scene) {
         for (std::size_t a = 0; a < nMat_; ++a)
             unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(scene.materials[a], scene.walls[w], 1);
     wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
+    refreshPairConstants(scene);
     checkInitialOverlaps(scene);
 
     const Effects& fx = scene.effects;
@@ -99,6 +118,24 @@ void InteractionLoop::start(Scene& scene) {
     }
 }
 
+void InteractionLoop::refreshPairConstants(const Scene& scene) {
+    const Particles& p = scene.particles;
+    const ContactStore& c = scene.contacts;
+    pairDeltaStar_.resize(c.size());
+    pairSlope_.resize(c.size());
+    pairShift_.resize(scene.cell.enabled ? c.size() : 0);
+    for (std::size_t k = 0; k < c.size(); ++k) {
+        const Pair& pr = c.pairs[k];
+        const HealPhys phys = scaleToContact(unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]],
+                                             contactSize(p.radius[pr.i], p.radius[pr.j]));
+        pairDeltaStar_[k] = phys.deltaStar;
+        pairSlope_[k] = phys.plasticSlope;
+        if (scene.cell.enabled)
+            for (int a = 0; a < 3; ++a) pairShift_[k][a] = pr.shift[a] * scene.cell.size[a];
+    }
+    pairVersion_ = c.version;
+}
+
 void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     // A virgin contact (no history) deeper than δ* is a placement error, not physics.
     const Particles& p = scene.particles;
@@ -111,7 +148,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
             for (int a = 0; a < 3; ++a) rij[a] += pr.shift[a] * scene.cell.size[a];
         const Real ai = p.radius[pr.i], aj = p.radius[pr.j];
         const Real delta = ai + aj - rij.norm();
-        const Real deltaStar = unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]].deltaStar * 2 * ai * aj / (ai + aj);
+        const Real deltaStar = pairDeltaStar_[k];
         if (adoptOverlaps && delta > 0) {
             c.deltaMax[k] = std::min(delta, deltaStar);
         } else if (delta > deltaStar) {
@@ -128,7 +165,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
         for (std::size_t i = 0; i < p.size(); ++i) {
             if (scene.wallContacts[w].deltaMax[i] > 0) continue;
             const Real delta = p.radius[i] - (p.pos[i][wall.axis] - wall.position) * wall.inwardSign();
-            const Real deltaStar = unitWallPhys_[w * nMat_ + p.material[i]].deltaStar * 2 * p.radius[i];
+            const Real deltaStar = unitWallPhys_[w * nMat_ + p.material[i]].deltaStar * wallContactSize(p.radius[i]);
             if (adoptOverlaps && delta > 0) {
                 scene.wallContacts[w].deltaMax[i] = std::min(delta, deltaStar);
             } else if (delta > deltaStar) {
@@ -146,27 +183,47 @@ template <class Fx>
 void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
+    if (pairVersion_ != c.version) refreshPairConstants(s);
+    const Real* ds = pairDeltaStar_.data();
+    const Real* slope = pairSlope_.data();
+    const Vector3r* shift = s.cell.enabled ? pairShift_.data() : nullptr;
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     const long nPairs = static_cast<long>(c.size());
     const std::size_t nm = nMat_;
-    auto unit = [&](const Pair& pr) -> const HealPhys& {
-        return unitPhys_[p.material[pr.i] * nm + p.material[pr.j]];
-    };
+    auto material = [&](const Pair& pr) -> std::size_t { return p.material[pr.i] * nm + p.material[pr.j]; };
     Vector3r ti = Vector3r::Zero(), tj = Vector3r::Zero();
+    HealPhys phys{};
+    std::size_t last = ~std::size_t(0);
     if (s.threads == 1) {
-        for (long k = 0; k < nPairs; ++k) {
-            const Pair& pr = c.pairs[k];
-            HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
-            Vector3r f;
-            const bool touching = pairForce<Fx>(s, pr, unit(pr), h, f, ti, tj);
-            storeHistory(c.deltaMax, c.xi, k, tang, h);
-            if (!touching) continue;
-            p.force[pr.i] += f;
-            p.force[pr.j] -= f;
-            if (Fx::friction) {
-                p.torque[pr.i] += ti;
-                p.torque[pr.j] += tj;
+        // Pairs come sorted by i: keep particle i's force and torque in registers over its run
+        // of pairs (the same additions in the same order as adding to memory each time, without
+        // the store-to-load chain through p.force[i]).
+        for (long k = 0; k < nPairs;) {
+            const std::int32_t i = c.pairs[k].i;
+            Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
+            for (; k < nPairs && c.pairs[k].i == i; ++k) {
+                const Pair& pr = c.pairs[k];
+                Vector3r rij, f;
+                if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
+                    dropHistory(c, k, tang);
+                    continue;
+                }
+                HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
+                pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
+                if (!pairContact<Fx>(s, pr, rij, phys, h, f, ti, tj)) {
+                    dropHistory(c, k, tang);
+                    continue;
+                }
+                storeHistory(c.deltaMax, c.xi, k, tang, h);
+                fi += f;
+                p.force[pr.j] -= f;
+                if (Fx::friction) {
+                    qi += ti;
+                    p.torque[pr.j] += tj;
+                }
             }
+            p.force[i] = fi;
+            if (Fx::friction) p.torque[i] = qi;
         }
     } else {
         pairForce_.resize(nPairs);
@@ -174,11 +231,20 @@ void InteractionLoop::step(Scene& s) {
             pairTorqueI_.resize(nPairs);
             pairTorqueJ_.resize(nPairs);
         }
-#pragma omp parallel for schedule(static) num_threads(s.threads) firstprivate(ti, tj)
+#pragma omp parallel for schedule(static) num_threads(s.threads) firstprivate(ti, tj, phys, last)
         for (long k = 0; k < nPairs; ++k) {
             const Pair& pr = c.pairs[k];
+            Vector3r rij;
+            if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
+                dropHistory(c, k, tang);
+                continue;
+            }
             HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
-            pairForce<Fx>(s, pr, unit(pr), h, pairForce_[k], ti, tj);
+            pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
+            if (!pairContact<Fx>(s, pr, rij, phys, h, pairForce_[k], ti, tj)) {
+                dropHistory(c, k, tang);
+                continue;
+            }
             storeHistory(c.deltaMax, c.xi, k, tang, h);
             if (Fx::friction) {
                 pairTorqueI_[k] = ti;
@@ -230,7 +296,7 @@ void InteractionLoop::wallForces(Scene& s) {
                 }
                 ScGeom g{};
                 Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, p.pos[i], p.radius[i], p.vel[i], p.angVel[i], g);
-                const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], g.a12);
+                const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
                 HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
                 LudingForce lf;
                 Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, Fx::adhesion ? wall.kc : Real(0), s.dt, h, lf);

@@ -39,6 +39,7 @@ private:
     template <class Fx>
     void wallForces(Scene& scene);
     void checkInitialOverlaps(Scene& scene) const;
+    void refreshPairConstants(const Scene& scene);
 
     using Kernel = void (InteractionLoop::*)(Scene&);
     Kernel kernel_ = nullptr;
@@ -46,6 +47,11 @@ private:
     std::size_t nMat_ = 0;
     std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2)
     std::vector<HealPhys> unitWallPhys_;  // per (wall, material), for a12 = 1
+    // δ* and (k2-k1)/δ* of each candidate pair (they depend on its a12) and its image offset, valid for pair list
+    // `pairVersion_`: spares the law two divisions per contact and step.
+    std::vector<Real> pairDeltaStar_, pairSlope_;
+    std::vector<Vector3r> pairShift_;  // periodic image offset shift ⊙ L of each pair
+    std::uint64_t pairVersion_ = ~std::uint64_t(0);
     // Per-pair results when several threads compute them.
     std::vector<Vector3r> pairForce_, pairTorqueI_, pairTorqueJ_;
     std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact

@@ -12,13 +12,17 @@ namespace healdem {
 
 // Harmonic mean 2ab/(a+b), 0 when either is 0 (so one non-adhesive partner switches adhesion off),
 // and exactly a when a == b (2a²/2a can round off a's last bit).
-inline Real harmonicMean(Real a, Real b) {
+HEALDEM_INLINE Real harmonicMean(Real a, Real b) {
     if (a == b) return a;
     return (a > 0 && b > 0) ? 2 * a * b / (a + b) : 0;
 }
 
+// a12 = 2 a_i a_j / (a_i + a_j) of two spheres; a wall is a sphere of infinite radius: 2 a_i.
+HEALDEM_INLINE Real contactSize(Real ai, Real aj) { return 2 * ai * aj / (ai + aj); }
+HEALDEM_INLINE Real wallContactSize(Real ai) { return 2 * ai; }
+
 // The contact's effective adhesion k'c from the particles' current kc (read every step).
-inline Real contactKc(Real kcI, Real kcJ) { return harmonicMean(kcI, kcJ); }
+HEALDEM_INLINE Real contactKc(Real kcI, Real kcJ) { return harmonicMean(kcI, kcJ); }
 
 namespace detail {
 inline HealPhys makePhys(Real k1, Real k2, Real kt, Real gn, Real gt, Real mu, Real phiF, Real a12) {
@@ -47,7 +51,7 @@ struct Ip2_HealMat_HealMat_HealPhys {
 
 // The constants depend on the contact size a12 only through δf = φf a12 and δ* ∝ a12, so the
 // interaction loop mixes each material pair once (Ip2 with a12 = 1) and rescales per contact.
-inline HealPhys scaleToContact(const HealPhys& unit, Real a12) {
+HEALDEM_INLINE HealPhys scaleToContact(const HealPhys& unit, Real a12) {
     HealPhys p = unit;
     p.deltaF = unit.deltaF * a12;
     p.deltaStar = unit.deltaStar * a12;

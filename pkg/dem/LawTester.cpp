@@ -60,8 +60,8 @@ void LawTester::init(Real dt) {
     massI_ = sphereMass(matI_, aI_);
     inertiaI_ = Real(0.4) * massI_ * aI_ * aI_;  // I = 2/5 m a²
     kcI_ = matI_.kc;
-    phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, 2 * aI_)
-                  : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, 2 * aI_ * aJ_ / (aI_ + aJ_));
+    phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, wallContactSize(aI_))
+                  : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, contactSize(aI_, aJ_));
     checkDt();
     reset();
 }
@@ -117,8 +117,8 @@ LudingForce LawTester::step(LawRecord& rec, ScGeom& g) {
     }
     // Constants from the Ip2 functor every step, as the interaction loop does: a wall's μ (like
     // its kc) acts on existing contacts as soon as it is changed.
-    phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, g.a12)
-                  : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, g.a12);
+    phys_ = wall_ ? Ip2_HealMat_Wall_HealPhys::go(matI_, *wall_, wallContactSize(aI_))
+                  : Ip2_HealMat_HealMat_HealPhys::go(matI_, matJ_, contactSize(aI_, aJ_));
     LudingForce f;
     touching_ = Law2_ScGeom_HealPhys_Luding::go(g, phys_, contactKc(), dt_, history_, f);
     rec.append(time_, g, f, history_, relativePosition(), relativeVelocity());

@@ -15,16 +15,16 @@ struct LawHarness {
     HealPhys phys;
     HealHistory hist;
     ScGeom geom{};
+    Real a12;
 
-    explicit LawHarness(HealMat m = HealMat(), Real a12 = 0.005) : mat(m), kc(m.kc) {
+    explicit LawHarness(HealMat m = HealMat(), Real a12_ = 0.005) : mat(m), kc(m.kc), a12(a12_) {
         phys = Ip2_HealMat_HealMat_HealPhys::go(mat, mat, a12);
         geom.normal = Vector3r(0, 0, 1);
         geom.vt = Vector3r::Zero();
         geom.deltaDot = 0;
-        geom.a12 = a12;
     }
     // Independent values from the paper's definitions (not from HealPhys).
-    Real deltaF() const { return mat.phi_f * geom.a12; }
+    Real deltaF() const { return mat.phi_f * a12; }
     Real deltaStar() const { return mat.k2 / (mat.k2 - mat.k1) * deltaF(); }
 
     LudingForce at(Real delta, Real deltaDot = 0, Vector3r vt = Vector3r::Zero()) {

@@ -12,6 +12,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
 endif()
 add_compile_options(-Wall -Wextra -Wpedantic)
+# No fused multiply-adds behind our back: the one-thread and several-thread paths of the
+# interaction loop must round identically (bit-identical results for any thread count).
+add_compile_options(-ffp-contract=off)
 # healdem is built on the machine that runs it (scripts/setup.sh), so it may use all of that
 # machine's instructions (AVX2/FMA: about 8 % faster contact loops, doc/performance.md). Turn off
 # to build a binary for other machines.

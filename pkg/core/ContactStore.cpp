@@ -29,8 +29,8 @@ void ContactStore::buildAdjacency(std::size_t nParticles) {
     adjPair.resize(2 * pairs.size());
     std::vector<std::int32_t> fill(adjStart.begin(), adjStart.end() - 1);
     for (std::size_t k = 0; k < pairs.size(); ++k) {
-        adjPair[fill[pairs[k].i]++] = static_cast<std::int32_t>(k);
-        adjPair[fill[pairs[k].j]++] = static_cast<std::int32_t>(k);
+        adjPair[fill[pairs[k].i]++] = static_cast<std::int32_t>(2 * k);      // particle is i
+        adjPair[fill[pairs[k].j]++] = static_cast<std::int32_t>(2 * k + 1);  // particle is j
     }
 }
 

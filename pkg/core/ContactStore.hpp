@@ -25,7 +25,8 @@ struct ContactStore {
     std::uint64_t version = 0;       // changes whenever the pair list does (caches key on it)
 
     // Per-particle adjacency (CSR) into `pairs`, in increasing pair index: used to gather
-    // per-pair forces in a fixed order when several threads compute them.
+    // per-pair forces in a fixed order when several threads compute them. An entry is
+    // 2k + 1 if the particle is pair k's j, 2k if it is its i.
     std::vector<std::int32_t> adjStart, adjPair;
 
     std::size_t size() const { return pairs.size(); }

@@ -226,14 +226,12 @@ void InteractionLoop::step(Scene& s) {
             if (Fx::friction) p.torque[i] = qi;
         }
     } else {
-        pairForce_.resize(nPairs);
-        if (Fx::friction) {
-            pairTorqueI_.resize(nPairs);
-            pairTorqueJ_.resize(nPairs);
-        }
-#pragma omp parallel for schedule(static) num_threads(s.threads) firstprivate(ti, tj, phys, last)
+        pairOut_.resize(nPairs);
+#pragma omp parallel for schedule(static) num_threads(s.threads) firstprivate(phys, last)
         for (long k = 0; k < nPairs; ++k) {
             const Pair& pr = c.pairs[k];
+            PairResult& out = pairOut_[k];
+            out.touching = false;
             Vector3r rij;
             if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
                 dropHistory(c, k, tang);
@@ -241,30 +239,31 @@ void InteractionLoop::step(Scene& s) {
             }
             HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
             pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
-            if (!pairContact<Fx>(s, pr, rij, phys, h, pairForce_[k], ti, tj)) {
+            if (!pairContact<Fx>(s, pr, rij, phys, h, out.f, out.qi, out.qj)) {
                 dropHistory(c, k, tang);
                 continue;
             }
             storeHistory(c.deltaMax, c.xi, k, tang, h);
-            if (Fx::friction) {
-                pairTorqueI_[k] = ti;
-                pairTorqueJ_[k] = tj;
-            }
+            out.touching = true;
         }
         const long n = static_cast<long>(p.size());
 #pragma omp parallel for schedule(static) num_threads(s.threads)
         for (long i = 0; i < n; ++i) {
+            Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
             for (std::int32_t a = c.adjStart[i]; a < c.adjStart[i + 1]; ++a) {
-                const std::int32_t k = c.adjPair[a];
-                if (!(c.deltaMax[k] > 0)) continue;  // not touching: no contribution
-                if (c.pairs[k].i == i) {
-                    p.force[i] += pairForce_[k];
-                    if (Fx::friction) p.torque[i] += pairTorqueI_[k];
+                const std::int32_t entry = c.adjPair[a];
+                const PairResult& r = pairOut_[entry >> 1];
+                if (!r.touching) continue;
+                if (entry & 1) {
+                    fi -= r.f;
+                    if (Fx::friction) qi += r.qj;
                 } else {
-                    p.force[i] -= pairForce_[k];
-                    if (Fx::friction) p.torque[i] += pairTorqueJ_[k];
+                    fi += r.f;
+                    if (Fx::friction) qi += r.qi;
                 }
             }
+            p.force[i] = fi;
+            if (Fx::friction) p.torque[i] = qi;
         }
     }
     wallForces<Fx>(s);

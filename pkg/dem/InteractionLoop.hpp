@@ -52,8 +52,13 @@ private:
     std::vector<Real> pairDeltaStar_, pairSlope_;
     std::vector<Vector3r> pairShift_;  // periodic image offset shift ⊙ L of each pair
     std::uint64_t pairVersion_ = ~std::uint64_t(0);
-    // Per-pair results when several threads compute them.
-    std::vector<Vector3r> pairForce_, pairTorqueI_, pairTorqueJ_;
+    // Per-pair results when several threads compute them, one record per pair so that the
+    // gather reads one place.
+    struct PairResult {
+        Vector3r f, qi, qj;  // force on i, torques on i and j
+        bool touching;
+    };
+    std::vector<PairResult> pairOut_;
     std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact
 };
 

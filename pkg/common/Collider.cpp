@@ -46,7 +46,7 @@ bool Collider::needsRebuild(const Scene& scene) const {
     const Real limit2 = skin * skin / 4;
     const long n = static_cast<long>(p.size());
     Real worst = 0;
-#pragma omp parallel for schedule(static) reduction(max : worst) num_threads(scene.threads) if (scene.threads > 1)
+#pragma omp parallel for schedule(static) reduction(max : worst) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
     for (long i = 0; i < n; ++i) worst = std::max(worst, (p.pos[i] - refPos_[i]).squaredNorm());
     return worst > limit2;
 }

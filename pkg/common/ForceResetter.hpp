@@ -12,7 +12,7 @@ public:
         Particles& p = scene.particles;
         const long n = static_cast<long>(p.size());
         const bool rotation = scene.effects.rotation;
-#pragma omp parallel for schedule(static) num_threads(scene.threads) if (scene.threads > 1)
+#pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
         for (long i = 0; i < n; ++i) {
             p.force[i].setZero();
             if (rotation) p.torque[i].setZero();

@@ -15,7 +15,7 @@ public:
         const long n = static_cast<long>(p.size());
         const Real dt = scene.dt;
         const bool rotation = scene.effects.rotation;
-#pragma omp parallel for schedule(static) num_threads(scene.threads) if (scene.threads > 1)
+#pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
         for (long i = 0; i < n; ++i) {
             leapfrogTranslate(p.pos[i], p.vel[i], p.force[i], 1 / p.mass[i], dt);
             if (rotation) leapfrogRotate(p.angVel[i], p.torque[i], 1 / p.inertia(i), dt);

@@ -74,6 +74,11 @@ private:
     std::string lastEffectsLine_;
 };
 
+// Whether a cheap per-particle loop (reset, integrate, damp) is worth a parallel region: one
+// costs about 4 µs to fork and join on the 2-core machines here, more than such a loop over a
+// few thousand particles takes alone (doc/performance.md).
+inline bool parallelWorth(const Scene& s, std::size_t n) { return s.threads > 1 && n > 20000; }
+
 // Default mass of a pressure-controlled wall: the mass of one layer of particles,
 // M_total / N^(1/3) (doc/engine.md "Walls").
 Real defaultWallMass(Real totalMass, std::size_t n);

@@ -23,7 +23,7 @@ public:
         Particles& p = scene.particles;
         const long n = static_cast<long>(p.size());
         const bool rotation = scene.effects.rotation && gammaBr > 0;
-#pragma omp parallel for schedule(static) num_threads(scene.threads) if (scene.threads > 1)
+#pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
         for (long i = 0; i < n; ++i) {
             p.force[i] -= gammaB * p.vel[i];
             if (rotation) p.torque[i] -= (gammaBr * p.radius[i] * p.radius[i]) * p.angVel[i];

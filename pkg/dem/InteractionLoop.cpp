@@ -227,43 +227,48 @@ void InteractionLoop::step(Scene& s) {
         }
     } else {
         pairOut_.resize(nPairs);
-#pragma omp parallel for schedule(static) num_threads(s.threads) firstprivate(phys, last)
-        for (long k = 0; k < nPairs; ++k) {
-            const Pair& pr = c.pairs[k];
-            PairResult& out = pairOut_[k];
-            out.touching = false;
-            Vector3r rij;
-            if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
-                dropHistory(c, k, tang);
-                continue;
-            }
-            HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
-            pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
-            if (!pairContact<Fx>(s, pr, rij, phys, h, out.f, out.qi, out.qj)) {
-                dropHistory(c, k, tang);
-                continue;
-            }
-            storeHistory(c.deltaMax, c.xi, k, tang, h);
-            out.touching = true;
-        }
         const long n = static_cast<long>(p.size());
-#pragma omp parallel for schedule(static) num_threads(s.threads)
-        for (long i = 0; i < n; ++i) {
-            Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
-            for (std::int32_t a = c.adjStart[i]; a < c.adjStart[i + 1]; ++a) {
-                const std::int32_t entry = c.adjPair[a];
-                const PairResult& r = pairOut_[entry >> 1];
-                if (!r.touching) continue;
-                if (entry & 1) {
-                    fi -= r.f;
-                    if (Fx::friction) qi += r.qj;
-                } else {
-                    fi += r.f;
-                    if (Fx::friction) qi += r.qi;
+        // One parallel region, two loops: the per-pair forces, then (after the implicit barrier)
+        // their per-particle sums.
+#pragma omp parallel num_threads(s.threads) firstprivate(phys, last)
+        {
+#pragma omp for schedule(static)
+            for (long k = 0; k < nPairs; ++k) {
+                const Pair& pr = c.pairs[k];
+                PairResult& out = pairOut_[k];
+                out.touching = false;
+                Vector3r rij;
+                if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
+                    dropHistory(c, k, tang);
+                    continue;
                 }
+                HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
+                pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
+                if (!pairContact<Fx>(s, pr, rij, phys, h, out.f, out.qi, out.qj)) {
+                    dropHistory(c, k, tang);
+                    continue;
+                }
+                storeHistory(c.deltaMax, c.xi, k, tang, h);
+                out.touching = true;
             }
-            p.force[i] = fi;
-            if (Fx::friction) p.torque[i] = qi;
+#pragma omp for schedule(static)
+            for (long i = 0; i < n; ++i) {
+                Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
+                for (std::int32_t a = c.adjStart[i]; a < c.adjStart[i + 1]; ++a) {
+                    const std::int32_t entry = c.adjPair[a];
+                    const PairResult& r = pairOut_[entry >> 1];
+                    if (!r.touching) continue;
+                    if (entry & 1) {
+                        fi -= r.f;
+                        if (Fx::friction) qi += r.qj;
+                    } else {
+                        fi += r.f;
+                        if (Fx::friction) qi += r.qi;
+                    }
+                }
+                p.force[i] = fi;
+                if (Fx::friction) p.torque[i] = qi;
+            }
         }
     }
     wallForces<Fx>(s);
@@ -277,7 +282,7 @@ void InteractionLoop::wallForces(Scene& s) {
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     if (nw > 0) {
-#pragma omp parallel for schedule(static) num_threads(s.threads) if (s.threads > 1)
+#pragma omp parallel for schedule(static) num_threads(s.threads) if (parallelWorth(s, p.size()))
         for (long i = 0; i < n; ++i) {
             for (std::size_t w = 0; w < nw; ++w) {
                 const Wall& wall = s.walls[w];

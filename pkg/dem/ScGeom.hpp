@@ -35,7 +35,7 @@ struct Ig2_Sphere_Sphere_ScGeom {
         const Real dist = rij.norm();
         if (!(dist > 0)) return false;
         g.delta = ai + aj - dist;  // Herbst & Luding 2008 eq. 1
-        g.normal = rij / dist;
+        g.normal = rij * (1 / dist);  // one division, not three
         g.armI = ai - g.delta / 2;
         g.armJ = aj - g.delta / 2;
         if (velocity) {

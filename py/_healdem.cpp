@@ -10,12 +10,14 @@
 #include <vector>
 
 #include "../pkg/core/Wall.hpp"
+#include "Convert.hpp"
 #include "../pkg/dem/HealMat.hpp"
 #include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "../pkg/dem/LawTester.hpp"
 
 namespace py = pybind11;
 using namespace healdem;
+using healdem::py_convert::rows3;
 
 namespace {
 
@@ -35,19 +37,6 @@ void validatedField(Cls& cls, const char* name, Real T::*field, const char* doc)
 
 std::string num(Real v) { return py::repr(py::float_(v)); }
 
-std::vector<Vector3r> rows3(const py::object& obj, const char* name) {
-    std::vector<Vector3r> out;
-    if (obj.is_none()) return out;
-    auto a = py::array_t<Real, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a) throw py::value_error(std::string(name) + ": expected an array of shape (N, 3)");
-    if (a.ndim() != 2 || a.shape(1) != 3)
-        throw py::value_error(std::string(name) + ": got an array of shape " +
-                              std::string(py::str(py::getattr(a, "shape"))) + ", need (N, 3)");
-    auto r = a.unchecked<2>();
-    out.resize(static_cast<std::size_t>(r.shape(0)));
-    for (py::ssize_t k = 0; k < r.shape(0); ++k) out[k] = Vector3r(r(k, 0), r(k, 1), r(k, 2));
-    return out;
-}
 
 py::array_t<Real> column(const std::vector<Real>& v) { return py::array_t<Real>(v.size(), v.data()); }
 

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "Convert.hpp"
 #include "../pkg/common/Collider.hpp"
 #include "../pkg/core/Validate.hpp"
 #include "../pkg/common/ForceResetter.hpp"
@@ -27,21 +28,11 @@
 
 namespace py = pybind11;
 using namespace healdem;
+using healdem::py_convert::rows3;
 
 namespace {
 
 
-std::vector<Vector3r> rows3(const py::object& obj, const char* name) {
-    std::vector<Vector3r> out;
-    if (obj.is_none()) return out;
-    auto a = py::array_t<Real, py::array::c_style | py::array::forcecast>::ensure(obj);
-    if (!a || a.ndim() != 2 || a.shape(1) != 3)
-        throw py::value_error(std::string(name) + ": need an array of shape (N, 3)");
-    auto r = a.unchecked<2>();
-    out.resize(static_cast<std::size_t>(r.shape(0)));
-    for (py::ssize_t k = 0; k < r.shape(0); ++k) out[k] = Vector3r(r(k, 0), r(k, 1), r(k, 2));
-    return out;
-}
 
 // A numpy view of a vector of Vector3r (N,3) or scalars (N,), kept alive by `owner`.
 py::array view3(std::vector<Vector3r>& v, py::object owner) {

@@ -28,6 +28,10 @@ struct PeriodicCell {
 
 class Scene {
 public:
+    // Room for all six walls up front: a Wall reference (Python: scene.wall("x+")) stays valid
+    // when walls are replaced by set_box.
+    Scene() { walls.reserve(6); }
+
     std::vector<HealMat> materials;
     Particles particles;
     std::vector<Wall> walls;                 // at most one per (axis, side)

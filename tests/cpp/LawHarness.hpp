@@ -5,7 +5,16 @@
 #include "dem/Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "dem/Law2_ScGeom_HealPhys_Luding.hpp"
 
+#include <vector>
+
 namespace healdem::test {
+
+// n + 1 evenly spaced values from `from` to `to`.
+inline std::vector<Real> ramp(Real from, Real to, int n) {
+    std::vector<Real> v(n + 1);
+    for (int k = 0; k <= n; ++k) v[k] = from + (to - from) * k / n;
+    return v;
+}
 
 struct LawHarness {
     HealMat mat;

@@ -6,20 +6,17 @@
 #include <vector>
 
 #include "dem/Ip2_HealMat_HealMat_HealPhys.hpp"
+#include "LawHarness.hpp"
 #include "dem/LawTester.hpp"
 
 using namespace healdem;
+using healdem::test::ramp;
 
 namespace {
 std::vector<Vector3r> overlapPath(Real contactDistance, const std::vector<Real>& deltas) {
     std::vector<Vector3r> p;
     for (Real d : deltas) p.push_back(Vector3r(0, 0, contactDistance - d));
     return p;
-}
-std::vector<Real> ramp(Real from, Real to, int n) {
-    std::vector<Real> v(n + 1);
-    for (int k = 0; k <= n; ++k) v[k] = from + (to - from) * k / n;
-    return v;
 }
 }  // namespace
 

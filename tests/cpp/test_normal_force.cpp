@@ -10,14 +10,7 @@
 
 using namespace healdem;
 using healdem::test::LawHarness;
-
-namespace {
-std::vector<Real> ramp(Real from, Real to, int n) {
-    std::vector<Real> v(n + 1);
-    for (int k = 0; k <= n; ++k) v[k] = from + (to - from) * k / n;
-    return v;
-}
-}  // namespace
+using healdem::test::ramp;
 
 TEST(NormalForce, VirginLoadingIsK1Delta) {
     LawHarness c;

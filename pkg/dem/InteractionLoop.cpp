@@ -143,11 +143,9 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     for (std::size_t k = 0; k < c.size(); ++k) {
         if (c.deltaMax[k] > 0) continue;
         const Pair& pr = c.pairs[k];
-        Vector3r rij = p.pos[pr.i] - p.pos[pr.j];
-        if (scene.cell.enabled)
-            for (int a = 0; a < 3; ++a) rij[a] += pr.shift[a] * scene.cell.size[a];
-        const Real ai = p.radius[pr.i], aj = p.radius[pr.j];
-        const Real delta = ai + aj - rij.norm();
+        Vector3r rij;
+        if (!pairTouches(p, pr, scene.cell.enabled ? &pairShift_[k] : nullptr, rij)) continue;
+        const Real delta = p.radius[pr.i] + p.radius[pr.j] - rij.norm();
         const Real deltaStar = pairDeltaStar_[k];
         if (adoptOverlaps && delta > 0) {
             c.deltaMax[k] = std::min(delta, deltaStar);

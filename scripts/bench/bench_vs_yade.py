@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """healdem against Debian's YADE 2023.02a, side by side in one invocation (doc/performance.md).
 
-Both engines run the shared reference packing (../shared/bench/packing_1728_periodic.txt, 1728
+Both engines (and Debian's LAMMPS, gran/hooke/history, scripts/bench/lammps_granular.py, when
+installed: `apt-get install -y lammps`) run the shared reference packing (../shared/bench/packing_1728_periodic.txt, 1728
 spheres, periodic, ~5,930 contacts) statically with Δt = 5e-6 and Luding's law: healdem's
 Law2_ScGeom_HealPhys_Luding with every effect on, YADE's Law2_ScGeom_LudingPhys_Basic
 (scripts/bench/yade_luding.py). Each configuration runs in a fresh process: warm-up steps, then
@@ -21,10 +22,14 @@ import os
 import pathlib
 import platform
 import resource
+import shutil
 import statistics
 import subprocess
 import sys
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from packing import read_packing, tile_packing  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 PACKING = ROOT.parent / "shared" / "bench" / "packing_1728_periodic.txt"
@@ -39,16 +44,13 @@ EFFECT_SETS = {
 }
 
 
-def read_packing(path, tile):
+def read_packing_arrays(path, tile):
+    """Positions (N,3), radii (N,) and box (3,) of the packing tiled tile³ times."""
     import numpy as np
 
-    with open(path) as f:
-        box = np.array([float(x) for x in f.readline().split("L=")[1].split("(")[0].split()])
-    data = np.loadtxt(path)
-    shifts = np.array([[i, j, k] for i in range(tile) for j in range(tile) for k in range(tile)], dtype=float)
-    pos = (data[None, :, :3] + shifts[:, None, :] * box).reshape(-1, 3)
-    radii = np.tile(data[:, 3], len(shifts))
-    return pos, radii, box * tile
+    box, spheres = tile_packing(*read_packing(path), tile)
+    data = np.array(spheres)
+    return data[:, :3], data[:, 3], np.array(box)
 
 
 def worker(cfg):
@@ -57,7 +59,7 @@ def worker(cfg):
     sys.path.insert(0, str(ROOT / "build" / "python"))
     import healdem
 
-    pos, radii, box = read_packing(cfg["packing"], cfg["tile"])
+    pos, radii, box = read_packing_arrays(cfg["packing"], cfg["tile"])
     s = healdem.Scene()
     s.log = None
     s.add_material(healdem.HealMat(**cfg["material"]))
@@ -99,6 +101,19 @@ def run_yade(args, threads, tile=1):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def run_lammps(args, ranks):
+    """LAMMPS gran/hooke/history on the same packing (scripts/bench/lammps_granular.py), or None
+    if Debian's lammps is not installed."""
+    if shutil.which("lmp") is None:
+        print("LAMMPS skipped: `apt-get install -y lammps` provides /usr/bin/lmp")
+        return None
+    cmd = [sys.executable, str(ROOT / "scripts" / "bench" / "lammps_granular.py"), "--packing", str(args.packing),
+           "--ranks", str(ranks), "--dt", str(args.dt), "--warmup", str(args.warmup), "--steps", str(args.steps),
+           "--reps", str(args.reps)]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True, cwd="/tmp")
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--worker", help=argparse.SUPPRESS)
@@ -134,6 +149,12 @@ def main():
               f" (healdem {y['ms_per_step_median'] / h['ms_per_step_median']:.2f}x faster)")
     h1, h2 = results["healdem"][1], results["healdem"][2]
     print(f"healdem 2 threads vs 1: {h1['ms_per_step_median'] / h2['ms_per_step_median']:.2f}x")
+    results["lammps"] = {ranks: run_lammps(args, ranks) for ranks in (1, 2)}
+    for ranks, (lmp, h) in zip((1, 2), ((results["lammps"][1], h1), (results["lammps"][2], h2))):
+        if lmp:
+            print(f"LAMMPS gran/hooke/history, {ranks} rank(s): {lmp['ms_per_step_median']:.4f} ms/step "
+                  f"({lmp['ns_per_contact_step']:.1f} ns/contact-step); healdem ({ranks} thread(s)) / LAMMPS time "
+                  f"ratio {h['ms_per_step_median'] / lmp['ms_per_step_median']:.3f}")
     for name, material in EFFECT_SETS.items():
         r = run_worker(cfg(material))
         results["effects"][name] = r
@@ -156,6 +177,8 @@ def main():
         "healdem_2_threads_ms_per_step": h2["ms_per_step_median"],
         "yade_2_threads_ms_per_step": results["yade"][2]["ms_per_step_median"],
         "thread_speedup": h1["ms_per_step_median"] / h2["ms_per_step_median"],
+        "lammps_ms_per_step": (results["lammps"][1] or {}).get("ms_per_step_median"),
+        "lammps_2_ranks_ms_per_step": (results["lammps"][2] or {}).get("ms_per_step_median"),
     }))
 
 

@@ -6,9 +6,13 @@ tiles it K x K x K, writes a LAMMPS data file and input script into a temporary 
 Debian's ``lmp`` on it (optionally under ``mpirun -np R``), warms up, then times ``reps`` runs
 of ``steps`` steps and prints one JSON object as the very last line of stdout.
 
-Install (Debian bookworm; pulls in Open MPI, whose ``mpirun`` is used for ``--ranks > 1``)::
+Install (Debian bookworm; ``lammps`` depends on libopenmpi3 and mpi-default-bin, so Open MPI's
+``mpirun``, used for ``--ranks > 1``, comes with it)::
 
-    apt-get update && apt-get install -y lammps      # gives /usr/bin/lmp (LAMMPS 7 Jan 2022)
+    apt-get update && apt-get install -y lammps    # gives /usr/bin/lmp
+
+Debian's package 20220106.git7586adbb6a is the stable release "29 Sep 2021 - Update 2" (the
+string the log and the JSON ``version`` show; ``package`` holds the Debian version).
 
 Usage (run from the repository root; this script is plain Python, it starts lmp itself)::
 
@@ -29,9 +33,9 @@ scale-free, so any consistent unit system gives the same dynamics as YADE run wi
 numbers: the packing file says "mm" but YADE itself has no units, and its (mm, density 2)
 numbers are simply used as numbers. Read ``units si`` therefore as "length = the packing's
 length unit, mass = density x length^3, time chosen so that k = force/length"; in those
-units the mean particle mass is 4/3 pi 0.005^3 x 2 = 1.05e-6, the contact stiffness is
-k = 2.5..5, and dt = 5e-6 is about 1/80 of the contact period 2 pi sqrt(m_eff / kn) (for two
-mean spheres with kn = 2.5), exactly as in the YADE run. (LAMMPS' ``lj`` units would work
+units the mean particle mass is 4/3 pi 0.00502^3 x 2 = 1.06e-6, the contact stiffness is
+k = 2.5..5, and with dt = 5e-6 a contact duration pi sqrt(m_eff / kn) = 1.45e-3 (two mean
+spheres, kn = 2.5) takes ~290 steps, exactly as in the YADE run. (LAMMPS' ``lj`` units would work
 equally well; ``si`` just avoids any hidden scaling.)
 
 Model (the LAMMPS counterpart of the paper's Luding law; LAMMPS has no plastic k1/k2 law):
@@ -42,7 +46,7 @@ Model (the LAMMPS counterpart of the paper's Luding law; LAMMPS has no plastic k
   contacts use; 5 = k2 as an option), kt = 1 (Luding ks), mu = 1. Luding's viscosity G0 = 5e-5
   is an absolute coefficient (force / velocity) in normal and tangential direction; LAMMPS
   multiplies gamma by m_eff, so gamma_n = gamma_t = G0 / m_eff with m_eff = m/2 of two
-  mean-size spheres (about 95 per time unit: small damping, restitution ~0.99).
+  mean-size spheres (gamma ~94 per time unit; damping ratio 0.022, restitution ~0.93).
 * ``granular``: ``pair_style granular`` with ``pair_coeff * * hooke kn G0 tangential
   linear_history kt 1 mu damping velocity``: the same spring constants; ``damping velocity``
   makes the normal viscosity exactly G0 (not scaled by mass), and the tangential one is
@@ -64,7 +68,14 @@ Timing: LAMMPS's own "Loop time of X on P procs for N steps" of each timed ``run
 at the first and last step of each run and holds cheap quantities; contacts are counted in
 separate ``run 0`` (after warm-up and at the end) with ``compute contact/atom`` (pairs with
 r < r_i + r_j, each counted by both partners, summed and halved). ``neigh_builds_timed`` is
-the number of neighbour-list rebuilds inside the timed runs (normally 0: static packing).
+the number of neighbour-list rebuilds inside the timed runs: 0 for short runs, a handful
+(mostly in the first rep) over 3 x 20000 steps, from rattlers that wander farther than
+skin/2 (~5e-4) in their cages; each rebuild costs about one step, so they are negligible.
+
+Machine sharing: on a 2-core machine any other busy process makes the 2-rank figure
+collapse (ranks wait for each other; 0.14 became 0.18-0.6 ms/step while a compiler ran),
+and the 1-rank one drift by ~25 %; check the load (``uptime``) and rerun when in doubt.
+A plain ``lmp`` (1 rank) still starts an Open MPI singleton ``orted``; that is harmless.
 
 JSON fields as ``yade_luding.py``: ``threads`` = MPI ranks; ``n_contacts`` = contacts after
 the timed runs (``n_contacts_warmup`` after warm-up); ``ms_per_step`` one value per rep;
@@ -82,6 +93,9 @@ import subprocess
 import sys
 import tempfile
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from packing import read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
 
 DEFAULT_PACKING = "/work/shared/bench/packing_1728_periodic.txt"
 
@@ -111,37 +125,6 @@ def parse_args(argv):
     p.add_argument("--lmp", default="lmp", help="LAMMPS executable")
     p.add_argument("--keep", action="store_true", help="keep the temporary folder")
     return p.parse_args(argv)
-
-
-def read_packing(path):
-    """Return (box edges [Lx, Ly, Lz], list of (x, y, z, r)) from the reference format."""
-    box, spheres = None, []
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if not line:
-                continue
-            if line.startswith("#"):
-                words = line.split()
-                if box is None and "L=" in words:
-                    i = words.index("L=")
-                    box = [float(w) for w in words[i + 1:i + 4]]
-                continue
-            x, y, z, r = (float(w) for w in line.split()[:4])
-            spheres.append((x, y, z, r))
-    if box is None:
-        raise ValueError("%s: no 'L= Lx Ly Lz' header" % path)
-    return box, spheres
-
-
-def tile_packing(box, spheres, k):
-    """Replicate the periodic box k x k x k times."""
-    if k == 1:
-        return box, spheres
-    out = [(x + i * box[0], y + j * box[1], z + l * box[2], r)
-           for i in range(k) for j in range(k) for l in range(k)
-           for (x, y, z, r) in spheres]
-    return [k * b for b in box], out
 
 
 def write_data(path, box, spheres, density):
@@ -305,6 +288,16 @@ def read_displacements(path):
     return sorted(float(l.split()[1]) for l in lines[start:] if l.strip())
 
 
+def debian_version(package="lammps"):
+    try:
+        out = subprocess.run(["dpkg-query", "-W", "-f=${Version}", package],
+                             stdout=subprocess.PIPE, stderr=subprocess.DEVNULL,
+                             universal_newlines=True)
+        return out.stdout.strip() or None
+    except OSError:
+        return None
+
+
 def main(argv):
     args = parse_args(argv)
     box, spheres = tile_packing(*read_packing(args.packing), args.tile)
@@ -348,10 +341,10 @@ def main(argv):
     print("median %.4f ms/step = %.1f ns per contact-step" % (med, med * 1e6 / n_end))
     print("contacts: %d after warm-up, %d at end (Z = %.3f); %d rattlers"
           % (n_warm, n_end, 2.0 * n_end / len(spheres), int(cnt_e["c_nrat"])))
-    print("end: KE %.3e (%.3e without rattlers), rotational KE %.3e, pressure %.4f (pxx %.4f pyy %.4f pzz %.4f); "
-          "neighbour builds during timing %d (dangerous %d)"
-          % (end["KinEng"], cnt_e["c_kecon"], end["c_erot"], end["Press"], end["Pxx"], end["Pyy"], end["Pzz"],
-             neigh_timed, dangerous))
+    print("end: KE %.3e (%.3e without rattlers), rotational KE %.3e, pressure %.4f "
+          "(pxx %.4f pyy %.4f pzz %.4f)" % (end["KinEng"], cnt_e["c_kecon"], end["c_erot"],
+                                           end["Press"], end["Pxx"], end["Pyy"], end["Pzz"]))
+    print("neighbour builds during timing: %d (dangerous %d)" % (neigh_timed, dangerous))
     print("displacement over timed run: max %.3e, p99 %.3e, median %.3e (mean radius %.3e)"
           % (disp[-1], disp[int(0.99 * (len(disp) - 1))], statistics.median(disp), r_mean))
     if args.keep:
@@ -374,6 +367,7 @@ def main(argv):
         "ns_per_contact_step": med * 1e6 / n_end,
         "max_displacement": disp[-1],
         # extra diagnostics
+        "package": debian_version(),
         "n_contacts_warmup": n_warm,
         "n_rattlers": int(cnt_e["c_nrat"]),
         "displacement_median": statistics.median(disp),

@@ -85,9 +85,13 @@ Keys beyond the requested set are extra diagnostics.
 import argparse
 import json
 import math
+import os
 import statistics
 import sys
 import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from packing import read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
 
 import yade
 import yade.config
@@ -125,37 +129,6 @@ def parse_args(argv):
     p.add_argument("--verlet-dist", type=float, default=-0.5,
                    help="InsertionSortCollider.verletDist (negative: times min radius)")
     return p.parse_args(argv)
-
-
-def read_packing(path):
-    """Return (box edges [Lx, Ly, Lz], list of (x, y, z, r)) from the reference format."""
-    box, spheres = None, []
-    with open(path) as f:
-        for line in f:
-            line = line.strip()
-            if not line:
-                continue
-            if line.startswith("#"):
-                words = line.split()
-                if box is None and "L=" in words:
-                    i = words.index("L=")
-                    box = [float(w) for w in words[i + 1:i + 4]]
-                continue
-            x, y, z, r = (float(w) for w in line.split()[:4])
-            spheres.append((x, y, z, r))
-    if box is None:
-        raise ValueError("%s: no 'L= Lx Ly Lz' header" % path)
-    return box, spheres
-
-
-def tile_packing(box, spheres, k):
-    """Replicate the periodic box k x k x k times."""
-    if k == 1:
-        return box, spheres
-    out = [(x + i * box[0], y + j * box[1], z + l * box[2], r)
-           for i in range(k) for j in range(k) for l in range(k)
-           for (x, y, z, r) in spheres]
-    return [k * b for b in box], out
 
 
 def make_material(law, spheres):

@@ -1,0 +1,36 @@
+"""The shared reference packing of ../shared/bench (README.md there): reading and tiling.
+
+Plain Python (no numpy), so that YADE's interpreter, LAMMPS's driver and healdem's benchmark
+read the packing with the same code.
+"""
+
+
+def read_packing(path):
+    """Return (box edges [Lx, Ly, Lz], list of (x, y, z, r)) from the reference format."""
+    box, spheres = None, []
+    with open(path) as f:
+        for line in f:
+            line = line.strip()
+            if not line:
+                continue
+            if line.startswith("#"):
+                words = line.split()
+                if box is None and "L=" in words:
+                    i = words.index("L=")
+                    box = [float(w) for w in words[i + 1:i + 4]]
+                continue
+            x, y, z, r = (float(w) for w in line.split()[:4])
+            spheres.append((x, y, z, r))
+    if box is None:
+        raise ValueError("%s: no 'L= Lx Ly Lz' header" % path)
+    return box, spheres
+
+
+def tile_packing(box, spheres, k):
+    """Replicate the periodic box k x k x k times."""
+    if k == 1:
+        return box, spheres
+    out = [(x + i * box[0], y + j * box[1], z + l * box[2], r)
+           for i in range(k) for j in range(k) for l in range(k)
+           for (x, y, z, r) in spheres]
+    return [k * b for b in box], out

@@ -1,6 +1,8 @@
 // NewtonIntegrator: leapfrog for every particle (pkg/common/Leapfrog.hpp), translation always,
 // rotation only when the scene's effects say torques can arise.
 #pragma once
+#include <vector>
+
 #include "../core/Engine.hpp"
 #include "../core/Scene.hpp"
 #include "Leapfrog.hpp"
@@ -10,6 +12,16 @@ namespace healdem {
 class NewtonIntegrator : public Engine {
 public:
     std::string name() const override { return "NewtonIntegrator"; }
+    // 1/m and 1/I once per run (masses do not change while it runs): no division per step.
+    void start(Scene& scene) override {
+        const Particles& p = scene.particles;
+        invMass_.resize(p.size());
+        invInertia_.resize(p.size());
+        for (std::size_t i = 0; i < p.size(); ++i) {
+            invMass_[i] = 1 / p.mass[i];
+            invInertia_[i] = 1 / p.inertia(i);
+        }
+    }
     void action(Scene& scene) override {
         Particles& p = scene.particles;
         const long n = static_cast<long>(p.size());
@@ -17,10 +29,13 @@ public:
         const bool rotation = scene.effects.rotation;
 #pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
         for (long i = 0; i < n; ++i) {
-            leapfrogTranslate(p.pos[i], p.vel[i], p.force[i], 1 / p.mass[i], dt);
-            if (rotation) leapfrogRotate(p.angVel[i], p.torque[i], 1 / p.inertia(i), dt);
+            leapfrogTranslate(p.pos[i], p.vel[i], p.force[i], invMass_[i], dt);
+            if (rotation) leapfrogRotate(p.angVel[i], p.torque[i], invInertia_[i], dt);
         }
     }
+
+private:
+    std::vector<Real> invMass_, invInertia_;
 };
 
 }  // namespace healdem

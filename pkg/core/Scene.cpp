@@ -114,6 +114,7 @@ void Scene::validate() const {
         if (!finite(p.vel[i])) requireFinite(row("vel", i), p.vel[i]);
         if (!finite(p.angVel[i])) requireFinite(row("angvel", i), p.angVel[i]);
         if (!(p.radius[i] > 0 && std::isfinite(p.radius[i]))) requirePositive(row("radius", i), p.radius[i]);
+        if (!(p.mass[i] > 0 && std::isfinite(p.mass[i]))) requirePositive(row("mass", i), p.mass[i]);
         if (!(p.kc[i] >= 0 && std::isfinite(p.kc[i]))) requireNonNegative(row("kc", i), p.kc[i]);
         if (p.material[i] < 0 || p.material[i] >= static_cast<int>(materials.size()))
             invalid(row("material", i), p.material[i], "an index of scene.materials");

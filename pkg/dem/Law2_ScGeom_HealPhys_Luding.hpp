@@ -66,12 +66,19 @@ struct Law2_ScGeom_HealPhys_Luding {
     static void tangential(const ScGeom& g, const HealPhys& p, Real kc, Real dt, HealHistory& h,
                            LudingForce& f) {
         Vector3r& xi = h.xi;
-        // 1. Rotate ξ into the current tangent plane, keeping its length.
+        // 1. Rotate ξ into the current tangent plane, keeping its length: remove the normal part
+        //    c = n·ξ and rescale by sqrt(|ξ|²/(|ξ|² - c²)) = 1/sqrt(1 - ε), ε = c²/|ξ|². The plane
+        //    turns by a small angle per step, ε ≲ (ω Δt)², where the series 1 + ε/2 + 3ε²/8 is
+        //    exact to rounding (the next term, 5ε³/16, is below 1e-18 for ε < 1e-6) and spares a
+        //    square root on the per-contact critical path.
         const Real len2 = xi.squaredNorm();
         if (len2 > 0) {
-            xi -= g.normal.dot(xi) * g.normal;
-            const Real inPlane2 = xi.squaredNorm();
-            xi *= inPlane2 > 0 ? std::sqrt(len2 / inPlane2) : Real(0);
+            const Real c = g.normal.dot(xi);
+            xi -= c * g.normal;
+            const Real eps = c * c / len2;
+            xi *= eps < Real(1e-6) ? 1 + eps * (Real(0.5) + Real(0.375) * eps)
+                  : eps < 1        ? 1 / std::sqrt(1 - eps)
+                                   : Real(0);  // ξ along n: no tangential direction is left
         }
         // 2. Elastic trial force.
         xi += g.vt * dt;

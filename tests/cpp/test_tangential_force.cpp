@@ -113,6 +113,23 @@ TEST(TangentialForce, SpringStaysInTheTangentPlaneWithItsLength) {
     }
 }
 
+TEST(TangentialForce, SpringKeepsItsLengthOverManySmallTurns) {
+    // Per-step turns of 1e-4 rad (ε = 1e-8: the series branch of the rescale) and of 0.05 rad
+    // (ε ~ 2.5e-3: the square-root branch): after 2000 steps the length is still exact.
+    for (Real dAngle : {1e-4, 0.05}) {
+        LawHarness c = loaded(1e-4);
+        c.at(1e-4, 0, Vector3r(1.5, -0.5, 0));
+        const Real len = c.hist.xi.norm();
+        const Vector3r axis = Vector3r(1, 0.4, 0).normalized();
+        for (int k = 1; k <= 2000; ++k) {
+            c.geom.normal = Eigen::AngleAxis<Real>(dAngle * k, axis) * Vector3r(0, 0, 1);
+            c.at(1e-4);
+            ASSERT_NEAR(c.hist.xi.dot(c.geom.normal), 0, 1e-15 * len);
+        }
+        EXPECT_NEAR(c.hist.xi.norm(), len, 1e-13 * len) << "turn per step " << dAngle;
+    }
+}
+
 TEST(TangentialForce, ZeroStiffnessSlipKeepsNoSpring) {
     HealMat m;
     m.kt = 0;

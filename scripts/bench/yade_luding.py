@@ -90,7 +90,8 @@ import statistics
 import sys
 import time
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+# Under `yade -x`, __file__ is YADE's own launcher; the script's path is sys.argv[0].
+sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
 from packing import read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
 
 import yade

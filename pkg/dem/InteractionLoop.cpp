@@ -1,5 +1,7 @@
 #include "InteractionLoop.hpp"
 
+#include <omp.h>
+
 #include <algorithm>
 #include <sstream>
 #include <stdexcept>
@@ -177,6 +179,54 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     }
 }
 
+void InteractionLoop::planBlocks(const Scene& scene, int threads) {
+    // Split the particles into `threads` blocks [blockFirst_[t], blockFirst_[t+1]); block t owns
+    // its particles' pairs as i (a contiguous range, the pairs being sorted by i). A pair whose j
+    // lies in a later block is a cross pair: computed first, by all threads, into a record, so
+    // that j's owner can add it before any of its own pairs, exactly where the one-thread order
+    // puts it. A thread's work is then its block's other pairs plus a share of the cross pairs;
+    // with W(B) = #pairs with i < B + #pairs with j < B, equal steps of W balance it (exactly for
+    // two threads: both then get (P + C)/2 - C/2... i.e. P/2 pair evaluations).
+    const ContactStore& c = scene.contacts;
+    const std::size_t n = scene.particles.size(), nPairs = c.size();
+    std::vector<std::int64_t> weight(n + 1, 0);  // prefix sums of W
+    for (const Pair& pr : c.pairs) {
+        ++weight[pr.i + 1];
+        ++weight[pr.j + 1];
+    }
+    for (std::size_t q = 0; q < n; ++q) weight[q + 1] += weight[q];
+    blockFirst_.assign(threads + 1, static_cast<std::int32_t>(n));
+    blockPair_.assign(threads + 1, static_cast<std::int64_t>(nPairs));
+    blockFirst_[0] = 0;
+    blockPair_[0] = 0;
+    for (int t = 1; t < threads; ++t) {
+        const std::int64_t target = weight[n] * t / threads;
+        const auto b = std::lower_bound(weight.begin(), weight.end(), target) - weight.begin();
+        blockFirst_[t] = std::max(blockFirst_[t - 1], static_cast<std::int32_t>(std::min<std::ptrdiff_t>(b, n)));
+        const Pair key{blockFirst_[t], -1, {0, 0, 0}};
+        blockPair_[t] = std::lower_bound(c.pairs.begin(), c.pairs.end(), key) - c.pairs.begin();
+    }
+    std::vector<std::int32_t> blockOf(n);
+    for (int t = 0; t < threads; ++t)
+        for (std::int32_t q = blockFirst_[t]; q < blockFirst_[t + 1]; ++q) blockOf[q] = t;
+    cross_.clear();
+    crossSlot_.assign(nPairs, -1);
+    crossJStart_.assign(n + 1, 0);
+    for (std::size_t k = 0; k < nPairs; ++k) {
+        if (blockOf[c.pairs[k].j] == blockOf[c.pairs[k].i]) continue;
+        crossSlot_[k] = static_cast<std::int32_t>(cross_.size());
+        cross_.push_back(static_cast<std::int32_t>(k));
+        ++crossJStart_[c.pairs[k].j + 1];
+    }
+    for (std::size_t q = 0; q < n; ++q) crossJStart_[q + 1] += crossJStart_[q];
+    crossJ_.resize(cross_.size());
+    std::vector<std::int32_t> fill(crossJStart_.begin(), crossJStart_.end() - 1);
+    for (std::size_t x = 0; x < cross_.size(); ++x) crossJ_[fill[c.pairs[cross_[x]].j]++] = static_cast<std::int32_t>(x);
+    crossOut_.resize(cross_.size());
+    blockVersion_ = c.version;
+    blockThreads_ = threads;
+}
+
 template <class Fx>
 void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
@@ -186,87 +236,84 @@ void InteractionLoop::step(Scene& s) {
     const Real* slope = pairSlope_.data();
     const Vector3r* shift = s.cell.enabled ? pairShift_.data() : nullptr;
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
-    const long nPairs = static_cast<long>(c.size());
     const std::size_t nm = nMat_;
-    auto material = [&](const Pair& pr) -> std::size_t { return p.material[pr.i] * nm + p.material[pr.j]; };
-    Vector3r ti = Vector3r::Zero(), tj = Vector3r::Zero();
-    HealPhys phys{};
-    std::size_t last = ~std::size_t(0);
-    if (s.threads == 1) {
-        // Pairs come sorted by i: keep particle i's force and torque in registers over its run
-        // of pairs (the same additions in the same order as adding to memory each time, without
-        // the store-to-load chain through p.force[i]).
-        for (long k = 0; k < nPairs;) {
+
+    // Force on i and torques of pair k, with its history updated; false if not touching.
+    auto compute = [&](std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f, Vector3r& ti,
+                       Vector3r& tj) __attribute__((always_inline)) {
+        const Pair& pr = c.pairs[k];
+        Vector3r rij;
+        if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
+            dropHistory(c, k, tang);
+            return false;
+        }
+        HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
+        pairPhys(unitPhys_, p.material[pr.i] * nm + p.material[pr.j], ds[k], slope[k], phys, last);
+        if (!pairContact<Fx>(s, pr, rij, phys, h, f, ti, tj)) {
+            dropHistory(c, k, tang);
+            return false;
+        }
+        storeHistory(c.deltaMax, c.xi, k, tang, h);
+        return true;
+    };
+    // Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force
+    // and torque stay in registers over its run (the same additions in the same order as adding
+    // to memory each time), j's are added to memory. A cross pair (slot >= 0) was computed
+    // already: its i side comes from the record, its j side was added by j's owner.
+    auto block = [&](std::size_t k0, std::size_t k1, const std::int32_t* slot, HealPhys& phys,
+                     std::size_t& last) __attribute__((always_inline)) {
+        Vector3r f, ti, tj;
+        for (std::size_t k = k0; k < k1;) {
             const std::int32_t i = c.pairs[k].i;
             Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
-            for (; k < nPairs && c.pairs[k].i == i; ++k) {
-                const Pair& pr = c.pairs[k];
-                Vector3r rij, f;
-                if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
-                    dropHistory(c, k, tang);
+            for (; k < k1 && c.pairs[k].i == i; ++k) {
+                if (slot && slot[k] >= 0) {
+                    const PairResult& r = crossOut_[slot[k]];
+                    if (!r.touching) continue;
+                    fi += r.f;
+                    if (Fx::friction) qi += r.qi;
                     continue;
                 }
-                HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
-                pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
-                if (!pairContact<Fx>(s, pr, rij, phys, h, f, ti, tj)) {
-                    dropHistory(c, k, tang);
-                    continue;
-                }
-                storeHistory(c.deltaMax, c.xi, k, tang, h);
+                if (!compute(k, phys, last, f, ti, tj)) continue;
                 fi += f;
-                p.force[pr.j] -= f;
+                p.force[c.pairs[k].j] -= f;
                 if (Fx::friction) {
                     qi += ti;
-                    p.torque[pr.j] += tj;
+                    p.torque[c.pairs[k].j] += tj;
                 }
             }
             p.force[i] = fi;
             if (Fx::friction) p.torque[i] = qi;
         }
+    };
+
+    HealPhys phys{};
+    std::size_t last = ~std::size_t(0);
+    if (s.threads == 1) {
+        block(0, c.size(), nullptr, phys, last);
     } else {
-        pairOut_.resize(nPairs);
-        const long n = static_cast<long>(p.size());
-        // One parallel region, two loops: the per-pair forces, then (after the implicit barrier)
-        // their per-particle sums.
+        if (blockVersion_ != c.version || blockThreads_ != s.threads) planBlocks(s, s.threads);
+        const long nCross = static_cast<long>(cross_.size());
 #pragma omp parallel num_threads(s.threads) firstprivate(phys, last)
         {
+            // 1. Cross pairs, shared among all threads.
 #pragma omp for schedule(static)
-            for (long k = 0; k < nPairs; ++k) {
-                const Pair& pr = c.pairs[k];
-                PairResult& out = pairOut_[k];
-                out.touching = false;
-                Vector3r rij;
-                if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
-                    dropHistory(c, k, tang);
-                    continue;
-                }
-                HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
-                pairPhys(unitPhys_, material(pr), ds[k], slope[k], phys, last);
-                if (!pairContact<Fx>(s, pr, rij, phys, h, out.f, out.qi, out.qj)) {
-                    dropHistory(c, k, tang);
-                    continue;
-                }
-                storeHistory(c.deltaMax, c.xi, k, tang, h);
-                out.touching = true;
+            for (long x = 0; x < nCross; ++x) {
+                PairResult& r = crossOut_[x];
+                r.touching = compute(cross_[x], phys, last, r.f, r.qi, r.qj);
             }
-#pragma omp for schedule(static)
-            for (long i = 0; i < n; ++i) {
-                Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
-                for (std::int32_t a = c.adjStart[i]; a < c.adjStart[i + 1]; ++a) {
-                    const std::int32_t entry = c.adjPair[a];
-                    const PairResult& r = pairOut_[entry >> 1];
+            // 2. Each thread its block: first the cross pairs' j sides (smaller pair indices than
+            //    any pair of the block), then the block's pairs in order.
+            const int t = omp_get_thread_num();
+            for (std::int32_t q = blockFirst_[t]; q < blockFirst_[t + 1]; ++q) {
+                for (std::int32_t e = crossJStart_[q]; e < crossJStart_[q + 1]; ++e) {
+                    const PairResult& r = crossOut_[crossJ_[e]];
                     if (!r.touching) continue;
-                    if (entry & 1) {
-                        fi -= r.f;
-                        if (Fx::friction) qi += r.qj;
-                    } else {
-                        fi += r.f;
-                        if (Fx::friction) qi += r.qi;
-                    }
+                    p.force[q] -= r.f;
+                    if (Fx::friction) p.torque[q] += r.qj;
                 }
-                p.force[i] = fi;
-                if (Fx::friction) p.torque[i] = qi;
             }
+            block(blockPair_[t], blockPair_[t + 1], crossSlot_.data(), phys, last);
         }
     }
     wallForces<Fx>(s);

@@ -4,8 +4,9 @@
 // chosen when a run starts: a scene pays only for the physics it has.
 //
 // Determinism: pair forces are summed per particle in increasing pair index, whatever the thread
-// count (one thread scatters in pair order; several compute per-pair forces in parallel and
-// gather them per particle in the same order), and wall loads are summed in particle order.
+// count (one thread scatters in pair order; several split the pairs into blocks by i and compute
+// the pairs crossing between blocks first, so that each block can be summed in the same order),
+// and wall loads are summed in particle order.
 #pragma once
 #include <string>
 #include <vector>
@@ -52,13 +53,21 @@ private:
     std::vector<Real> pairDeltaStar_, pairSlope_;
     std::vector<Vector3r> pairShift_;  // periodic image offset shift ⊙ L of each pair
     std::uint64_t pairVersion_ = ~std::uint64_t(0);
-    // Per-pair results when several threads compute them, one record per pair so that the
-    // gather reads one place.
+    // Several threads (InteractionLoop.cpp, planBlocks): blocks of pairs by i, and the cross
+    // pairs (j in a later block) computed first into records.
     struct PairResult {
         Vector3r f, qi, qj;  // force on i, torques on i and j
         bool touching;
     };
-    std::vector<PairResult> pairOut_;
+    void planBlocks(const Scene& scene, int threads);
+    std::vector<std::int32_t> blockFirst_;   // first particle of each block (+ end)
+    std::vector<std::int64_t> blockPair_;    // first pair of each block (+ end)
+    std::vector<std::int32_t> cross_;        // pair index of each cross pair
+    std::vector<std::int32_t> crossSlot_;    // per pair: its cross slot, or -1
+    std::vector<std::int32_t> crossJStart_, crossJ_;  // per particle: cross slots where it is j
+    std::vector<PairResult> crossOut_;
+    std::uint64_t blockVersion_ = ~std::uint64_t(0);
+    int blockThreads_ = 0;
     std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact
 };
 

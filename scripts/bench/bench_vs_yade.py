@@ -101,6 +101,10 @@ def run_yade(args, threads, tile=1):
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def fmt(values):
+    return "/".join(f"{v:.4f}" for v in values)
+
+
 def run_lammps(args, ranks):
     """LAMMPS gran/hooke/history on the same packing (scripts/bench/lammps_granular.py), or None
     if Debian's lammps is not installed."""
@@ -122,39 +126,56 @@ def main():
     ap.add_argument("--steps", type=int, default=20000)
     ap.add_argument("--warmup", type=int, default=2000)
     ap.add_argument("--reps", type=int, default=3)
-    ap.add_argument("--quick", action="store_true", help="2000 steps, 1 rep, no tile-4 run (a smoke test)")
+    ap.add_argument("--rounds", type=int, default=3, help="turns of every engine (the median round is reported)")
+    ap.add_argument("--quick", action="store_true", help="2000 steps, 1 rep, 1 round, no tile-4 run (a smoke test)")
     ap.add_argument("--out", type=pathlib.Path, help="also write all results as JSON here")
     args = ap.parse_args()
     if args.worker:
         print(json.dumps(worker(json.loads(args.worker))))
         return
     if args.quick:
-        args.steps, args.warmup, args.reps = 2000, 500, 1
+        args.steps, args.warmup, args.reps, args.rounds = 2000, 500, 1, 1
 
     def cfg(material=None, threads=1, tile=1, steps=None):
         return {"packing": str(args.packing), "tile": tile, "material": material or {}, "threads": threads,
                 "dt": args.dt, "warmup": args.warmup, "steps": steps or args.steps, "reps": args.reps}
 
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores; "
-          f"dt = {args.dt}, {args.steps} timed steps x {args.reps} after {args.warmup} warm-up")
-    results = {"yade": {}, "healdem": {}, "effects": {}, "scaling": {}}
+          f"dt = {args.dt}, {args.steps} timed steps x {args.reps} after {args.warmup} warm-up, {args.rounds} rounds")
+    # The engines take turns, round after round, so that a slow spell of this shared VM hits
+    # all of them; each configuration reports the median over rounds of its median rep.
+    runs = {key: [] for key in ("yade1", "yade2", "healdem1", "healdem2", "lammps1", "lammps2")}
+    for _ in range(args.rounds):
+        for threads in (1, 2):
+            runs[f"yade{threads}"].append(run_yade(args, threads))
+            runs[f"healdem{threads}"].append(run_worker(cfg(threads=threads)))
+            runs[f"lammps{threads}"].append(run_lammps(args, threads))
+
+    def pick(key):
+        got = [r for r in runs[key] if r]
+        if not got:
+            return None
+        best = sorted(got, key=lambda r: r["ms_per_step_median"])[len(got) // 2]
+        return dict(best, rounds=[r["ms_per_step_median"] for r in got])
+
+    results = {"yade": {t: pick(f"yade{t}") for t in (1, 2)}, "healdem": {t: pick(f"healdem{t}") for t in (1, 2)},
+               "lammps": {t: pick(f"lammps{t}") for t in (1, 2)}, "effects": {}, "scaling": {}}
     for threads in (1, 2):
-        results["yade"][threads] = run_yade(args, threads)
-        results["healdem"][threads] = run_worker(cfg(threads=threads))
         y, h = results["yade"][threads], results["healdem"][threads]
         print(f"{threads} thread(s): healdem {h['ms_per_step_median']:.4f} ms/step "
-              f"({h['ns_per_contact_step']:.1f} ns/contact-step, {h['n_contacts']} contacts), "
+              f"({h['ns_per_contact_step']:.1f} ns/contact-step, {h['n_contacts']} contacts; rounds {fmt(h['rounds'])}), "
               f"YADE {y['ms_per_step_median']:.4f} ms/step ({y['ns_per_contact_step']:.1f} ns, "
-              f"{y['n_contacts']} contacts): healdem/YADE time ratio {h['ms_per_step_median'] / y['ms_per_step_median']:.3f}"
+              f"{y['n_contacts']} contacts; rounds {fmt(y['rounds'])}): healdem/YADE time ratio "
+              f"{h['ms_per_step_median'] / y['ms_per_step_median']:.3f}"
               f" (healdem {y['ms_per_step_median'] / h['ms_per_step_median']:.2f}x faster)")
     h1, h2 = results["healdem"][1], results["healdem"][2]
     print(f"healdem 2 threads vs 1: {h1['ms_per_step_median'] / h2['ms_per_step_median']:.2f}x")
-    results["lammps"] = {ranks: run_lammps(args, ranks) for ranks in (1, 2)}
-    for ranks, (lmp, h) in zip((1, 2), ((results["lammps"][1], h1), (results["lammps"][2], h2))):
+    for ranks, h in ((1, h1), (2, h2)):
+        lmp = results["lammps"][ranks]
         if lmp:
             print(f"LAMMPS gran/hooke/history, {ranks} rank(s): {lmp['ms_per_step_median']:.4f} ms/step "
-                  f"({lmp['ns_per_contact_step']:.1f} ns/contact-step); healdem ({ranks} thread(s)) / LAMMPS time "
-                  f"ratio {h['ms_per_step_median'] / lmp['ms_per_step_median']:.3f}")
+                  f"({lmp['ns_per_contact_step']:.1f} ns/contact-step; rounds {fmt(lmp['rounds'])}); "
+                  f"healdem ({ranks} thread(s)) / LAMMPS time ratio {h['ms_per_step_median'] / lmp['ms_per_step_median']:.3f}")
     for name, material in EFFECT_SETS.items():
         r = run_worker(cfg(material))
         results["effects"][name] = r

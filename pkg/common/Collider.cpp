@@ -145,7 +145,6 @@ void Collider::build(Scene& scene) {
         fresh.insert(fresh.end(), mine.begin(), mine.end());
     }
     scene.contacts.merge(std::move(fresh));
-    scene.contacts.buildAdjacency(n);
     refPos_ = p.pos;
     sinceBuild_ = 0;
     ++rebuilds_;

@@ -19,21 +19,6 @@ void ContactStore::merge(std::vector<Pair> fresh) {
     ++version;
 }
 
-void ContactStore::buildAdjacency(std::size_t nParticles) {
-    adjStart.assign(nParticles + 1, 0);
-    for (const Pair& p : pairs) {
-        ++adjStart[p.i + 1];
-        ++adjStart[p.j + 1];
-    }
-    for (std::size_t k = 0; k < nParticles; ++k) adjStart[k + 1] += adjStart[k];
-    adjPair.resize(2 * pairs.size());
-    std::vector<std::int32_t> fill(adjStart.begin(), adjStart.end() - 1);
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-        adjPair[fill[pairs[k].i]++] = static_cast<std::int32_t>(2 * k);      // particle is i
-        adjPair[fill[pairs[k].j]++] = static_cast<std::int32_t>(2 * k + 1);  // particle is j
-    }
-}
-
 std::size_t ContactStore::touching() const {
     std::size_t n = 0;
     for (Real d : deltaMax) n += d > 0;

@@ -24,11 +24,6 @@ struct ContactStore {
     bool tangential = false;         // keep ξ (the scene has friction)
     std::uint64_t version = 0;       // changes whenever the pair list does (caches key on it)
 
-    // Per-particle adjacency (CSR) into `pairs`, in increasing pair index: used to gather
-    // per-pair forces in a fixed order when several threads compute them. An entry is
-    // 2k + 1 if the particle is pair k's j, 2k if it is its i.
-    std::vector<std::int32_t> adjStart, adjPair;
-
     std::size_t size() const { return pairs.size(); }
     void setTangential(bool on) {
         tangential = on;
@@ -36,7 +31,6 @@ struct ContactStore {
     }
     // Replace the pair list by `fresh` (sorted), carrying history of pairs present in both.
     void merge(std::vector<Pair> fresh);
-    void buildAdjacency(std::size_t nParticles);
     std::size_t touching() const;  // pairs with history, i.e. in contact after the last step
 };
 

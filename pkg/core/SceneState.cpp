@@ -177,7 +177,6 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     c.xi = r.vectors("contacts.xi");
     if (c.deltaMax.size() != c.pairs.size() || (c.tangential && c.xi.size() != c.pairs.size()))
         r.fail("contact history does not match the pair list");
-    c.buildAdjacency(n);
     c.version = 1;
 
     const auto nEngines = r.integer("engines.count");

@@ -1,7 +1,7 @@
 """LAMMPS half of the side-by-side DEM performance benchmark (static periodic packing).
 
 Twin of ``yade_luding.py``: loads the reference packing
-(``/work/shared/bench/packing_1728_periodic.txt``, see the README.md beside it), optionally
+(``../shared/bench/packing_1728_periodic.txt`` beside the repository, see the README.md there), optionally
 tiles it K x K x K, writes a LAMMPS data file and input script into a temporary folder, runs
 Debian's ``lmp`` on it (optionally under ``mpirun -np R``), warms up, then times ``reps`` runs
 of ``steps`` steps and prints one JSON object as the very last line of stdout.
@@ -95,9 +95,8 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from packing import read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
+from packing import add_run_options, read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
 
-DEFAULT_PACKING = "/work/shared/bench/packing_1728_periodic.txt"
 
 # Paper's Luding parameters (see the packing README); LAMMPS uses k1 or k2 as kn.
 LUDING = dict(k1=2.5, k2=5.0, ks=1.0, G0=5e-5, mu=1.0, density=2.0)
@@ -109,13 +108,8 @@ LAWS = {"gran": "pair gran/hooke/history",
 def parse_args(argv):
     p = argparse.ArgumentParser(prog="python3 lammps_granular.py",
                                 description="LAMMPS static-packing benchmark (see docstring).")
-    p.add_argument("--packing", default=DEFAULT_PACKING)
-    p.add_argument("--tile", type=int, default=1, help="replicate the box K x K x K")
+    add_run_options(p)
     p.add_argument("--law", choices=sorted(LAWS), default="gran")
-    p.add_argument("--dt", type=float, default=5e-6)
-    p.add_argument("--warmup", type=int, default=2000)
-    p.add_argument("--steps", type=int, default=20000)
-    p.add_argument("--reps", type=int, default=3)
     p.add_argument("--ranks", type=int, default=1, help="MPI ranks (mpirun -np R if R > 1)")
     p.add_argument("--kn", type=float, default=LUDING["k1"],
                    help="normal stiffness (2.5 = Luding k1, 5 = k2)")

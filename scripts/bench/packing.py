@@ -1,8 +1,23 @@
-"""The shared reference packing of ../shared/bench (README.md there): reading and tiling.
+"""The shared reference packing of ../shared/bench (README.md there): reading, tiling, and the
+command-line options every benchmark script shares.
 
 Plain Python (no numpy), so that YADE's interpreter, LAMMPS's driver and healdem's benchmark
 read the packing with the same code.
 """
+import os
+
+DEFAULT_PACKING = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "bench",
+                               "packing_1728_periodic.txt")
+
+
+def add_run_options(parser):
+    """--packing, --tile, --dt, --warmup, --steps, --reps: the same meaning in every engine's script."""
+    parser.add_argument("--packing", default=DEFAULT_PACKING)
+    parser.add_argument("--tile", type=int, default=1, help="replicate the box K x K x K")
+    parser.add_argument("--dt", type=float, default=5e-6)
+    parser.add_argument("--warmup", type=int, default=2000)
+    parser.add_argument("--steps", type=int, default=20000)
+    parser.add_argument("--reps", type=int, default=3)
 
 
 def read_packing(path):

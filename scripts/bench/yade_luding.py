@@ -1,6 +1,6 @@
 """YADE half of the side-by-side DEM performance benchmark (static periodic packing).
 
-Loads the reference packing (``/work/shared/bench/packing_1728_periodic.txt``, see the
+Loads the reference packing (``../shared/bench/packing_1728_periodic.txt`` beside the repository, see the
 README.md beside it), optionally tiles it K x K x K, builds a periodic YADE scene with the
 paper's Luding contact law (or Cundall-Strack as a second reference), warms up, then times
 ``O.run(steps, True)`` a few times and prints one JSON object as the very last line.
@@ -92,7 +92,7 @@ import time
 
 # Under `yade -x`, __file__ is YADE's own launcher; the script's path is sys.argv[0].
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-from packing import read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
+from packing import add_run_options, read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
 
 import yade
 import yade.config
@@ -102,7 +102,6 @@ from yade import (Bo1_Sphere_Aabb, ForceResetter, FrictMat, Ig2_Sphere_Sphere_Sc
                   Law2_ScGeom_LudingPhys_Basic, LudingMat, Matrix3, NewtonIntegrator, O,
                   utils)
 
-DEFAULT_PACKING = "/work/shared/bench/packing_1728_periodic.txt"
 
 # Paper's Luding parameters (see the packing README).
 LUDING = dict(k1=2.5, kp=5.0, kc=1.0, ks=1.0, G0=5e-5, PhiF=0.05,
@@ -118,13 +117,8 @@ def parse_args(argv):
                  "'yade -j T -n -x scripts/bench/yade_luding.py --threads T ...'")
     p = argparse.ArgumentParser(prog="yade [-j T] -n -x yade_luding.py",
                                 description="YADE static-packing benchmark (see docstring).")
-    p.add_argument("--packing", default=DEFAULT_PACKING)
-    p.add_argument("--tile", type=int, default=1, help="replicate the box K x K x K")
+    add_run_options(p)
     p.add_argument("--law", choices=sorted(LAWS), default="luding")
-    p.add_argument("--dt", type=float, default=5e-6)
-    p.add_argument("--warmup", type=int, default=2000)
-    p.add_argument("--steps", type=int, default=20000)
-    p.add_argument("--reps", type=int, default=3)
     p.add_argument("--threads", type=int, default=None,
                    help="expected thread count; must match 'yade -j T' (check only)")
     p.add_argument("--verlet-dist", type=float, default=-0.5,

@@ -8,8 +8,6 @@
 namespace healdem {
 
 namespace {
-constexpr Real kPi = 3.14159265358979323846;
-
 std::string wallLayout(const Scene& s) {
     std::string l;
     for (const Wall& w : s.walls) l += w.name();
@@ -65,7 +63,7 @@ void Recorder::record(const Scene& s) {
     for (std::size_t i = 0; i < p.size(); ++i) {
         et += p.mass[i] * p.vel[i].squaredNorm() / 2;
         er += p.inertia(i) * p.angVel[i].squaredNorm() / 2;
-        volume += 4 * kPi / 3 * p.radius[i] * p.radius[i] * p.radius[i];
+        volume += sphereVolume(p.radius[i]);
     }
     const Real contacts = static_cast<Real>(s.contacts.touching());
     const Real boxVolume = box[0] * box[1] * box[2];

@@ -12,4 +12,8 @@ namespace healdem {
 using Real = double;
 using Vector3r = Eigen::Matrix<Real, 3, 1>;
 
+constexpr Real kPi = 3.14159265358979323846;
+
+inline Real sphereVolume(Real a) { return 4 * kPi / 3 * a * a * a; }
+
 }  // namespace healdem

@@ -10,12 +10,6 @@
 
 namespace healdem {
 
-namespace {
-constexpr Real kPi = 3.14159265358979323846;
-
-std::string row(const char* what, std::size_t k) { return std::string(what) + "[" + std::to_string(k) + "]"; }
-}  // namespace
-
 int Scene::addMaterial(const HealMat& m) {
     m.validate();
     materials.push_back(m);
@@ -33,9 +27,9 @@ std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vecto
         throw std::invalid_argument("velocities: got " + std::to_string(vel.size()) + " rows for " +
                                     std::to_string(pos.size()) + " positions");
     for (std::size_t k = 0; k < pos.size(); ++k) {
-        requireFinite(row("positions", k), pos[k]);
-        requirePositive(row("radii", k), radii[k]);
-        if (!vel.empty()) requireFinite(row("velocities", k), vel[k]);
+        requireFiniteAt("positions", k, pos[k]);
+        requirePositiveAt("radii", k, radii[k]);
+        if (!vel.empty()) requireFiniteAt("velocities", k, vel[k]);
     }
     const std::size_t first = particles.size();
     particles.resize(first + pos.size());
@@ -45,7 +39,7 @@ std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vecto
         particles.pos[i] = pos[k];
         if (!vel.empty()) particles.vel[i] = vel[k];
         particles.radius[i] = radii[k];
-        particles.mass[i] = m.density * 4 / 3 * kPi * radii[k] * radii[k] * radii[k];
+        particles.mass[i] = m.density * sphereVolume(radii[k]);
         particles.kc[i] = m.kc;
         particles.material[i] = mat;
     }
@@ -107,17 +101,15 @@ void Scene::validate() const {
     if (threads < 1) invalid("threads", threads, ">= 1");
     for (const HealMat& m : materials) m.validate();
     const Particles& p = particles;
-    auto finite = [](const Vector3r& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); };
     for (std::size_t i = 0; i < p.size(); ++i) {
-        // Cheap tests first; the message (and its string) only for an offender.
-        if (!finite(p.pos[i])) requireFinite(row("pos", i), p.pos[i]);
-        if (!finite(p.vel[i])) requireFinite(row("vel", i), p.vel[i]);
-        if (!finite(p.angVel[i])) requireFinite(row("angvel", i), p.angVel[i]);
-        if (!(p.radius[i] > 0 && std::isfinite(p.radius[i]))) requirePositive(row("radius", i), p.radius[i]);
-        if (!(p.mass[i] > 0 && std::isfinite(p.mass[i]))) requirePositive(row("mass", i), p.mass[i]);
-        if (!(p.kc[i] >= 0 && std::isfinite(p.kc[i]))) requireNonNegative(row("kc", i), p.kc[i]);
+        requireFiniteAt("pos", i, p.pos[i]);
+        requireFiniteAt("vel", i, p.vel[i]);
+        requireFiniteAt("angvel", i, p.angVel[i]);
+        requirePositiveAt("radius", i, p.radius[i]);
+        requirePositiveAt("mass", i, p.mass[i]);
+        requireNonNegativeAt("kc", i, p.kc[i]);
         if (p.material[i] < 0 || p.material[i] >= static_cast<int>(materials.size()))
-            invalid(row("material", i), p.material[i], "an index of scene.materials");
+            invalid(rowName("material", i), p.material[i], "an index of scene.materials");
     }
     for (std::size_t k = 0; k < walls.size(); ++k) {
         const Wall& w = walls[k];

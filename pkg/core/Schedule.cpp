@@ -9,10 +9,6 @@
 
 namespace healdem {
 
-namespace {
-constexpr Real kPi = 3.14159265358979323846;
-}
-
 Schedule Schedule::constant(Real v) {
     Schedule s;
     s.v0 = v;

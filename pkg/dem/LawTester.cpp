@@ -13,8 +13,7 @@
 namespace healdem {
 
 namespace {
-constexpr Real kPi = 3.14159265358979323846;
-Real sphereMass(const HealMat& m, Real a) { return m.density * 4 / 3 * kPi * a * a * a; }
+Real sphereMass(const HealMat& m, Real a) { return m.density * sphereVolume(a); }
 }  // namespace
 
 void LawRecord::append(Real time, const ScGeom& g, const LudingForce& f, const HealHistory& h,
@@ -133,13 +132,14 @@ LawRecord LawTester::drive(const std::vector<Vector3r>& relPos, const std::vecto
             throw std::invalid_argument(std::string(name) + ": got " + std::to_string(w.size()) +
                                         " rows, need 0 or one per step (" +
                                         std::to_string(relPos.size()) + ")");
-        for (std::size_t k = 0; k < w.size(); ++k) requireFinite(std::string(name) + " row " + std::to_string(k), w[k]);
+        for (std::size_t k = 0; k < w.size(); ++k)
+            if (!isFinite(w[k])) requireFinite(std::string(name) + " row " + std::to_string(k), w[k]);
     };
     checkSpins(omegaI, "omega_i");
     checkSpins(omegaJ, "omega_j");
     if (wall_ && !omegaJ.empty()) throw std::invalid_argument("omega_j: a wall does not rotate; pass none");
     for (std::size_t k = 0; k < relPos.size(); ++k)
-        requireFinite("relative position row " + std::to_string(k), relPos[k]);
+        if (!isFinite(relPos[k])) requireFinite("relative position row " + std::to_string(k), relPos[k]);
 
     checkDt();
     LawRecord rec;

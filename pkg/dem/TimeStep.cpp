@@ -10,10 +10,6 @@
 
 namespace healdem {
 
-namespace {
-constexpr Real kPi = 3.14159265358979323846;
-}
-
 TimeStepInfo estimateTimeStep(std::vector<Oscillator> branches) {
     TimeStepInfo info;
     info.dtStable = std::numeric_limits<Real>::infinity();

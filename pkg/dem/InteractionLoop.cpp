@@ -28,42 +28,73 @@ HEALDEM_INLINE void storeHistory(std::vector<Real>& dm, std::vector<Vector3r>& x
     if (tangential) xi[k] = h.xi;
 }
 
-// The constants of pair k in `phys`: the material pair's Ip2 mix, copied only when the material
-// pair differs from the previous pair's (`last`), and the pair's own δ* and slope.
-HEALDEM_INLINE void pairPhys(const std::vector<HealPhys>& unitPhys, std::size_t m, Real deltaStar, Real slope,
-                             HealPhys& phys, std::size_t& last) {
-    if (m != last) {
-        phys = unitPhys[m];
-        last = m;
-    }
-    phys.deltaStar = deltaStar;
-    phys.plasticSlope = slope;
-}
+// Raw views of everything the pair loop reads and writes. The loop works through these locals,
+// not through the containers: Eigen's vector stores may alias any memory, which would otherwise
+// make the compiler reload every container's data pointer after each force it adds.
+struct PairView {
+    const Pair* pairs;
+    const Vector3r *pos, *vel, *angVel, *shift;  // shift: null unless periodic
+    const Real *radius, *kc, *deltaStar, *slope;
+    const std::int32_t* material;
+    Vector3r *force, *torque, *xi;  // xi: null without tangential history
+    Real* deltaMax;
+    const HealPhys* unitPhys;       // per material pair (Ip2 with a12 = 1)
+    std::size_t nMat;
+    Real dt;
+};
 
 // r_ij = r_i - r_j of a candidate pair (with its periodic image shift, if any); true if touching.
-HEALDEM_INLINE bool pairTouches(const Particles& p, const Pair& pr, const Vector3r* shift, Vector3r& rij) {
-    rij = p.pos[pr.i] - p.pos[pr.j];
-    if (shift) rij += *shift;
-    const Real sumR = p.radius[pr.i] + p.radius[pr.j];
+HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, Vector3r& rij) {
+    const Pair& pr = v.pairs[k];
+    rij = v.pos[pr.i] - v.pos[pr.j];
+    if (v.shift) rij += v.shift[k];
+    const Real sumR = v.radius[pr.i] + v.radius[pr.j];
     return rij.squaredNorm() < sumR * sumR;
 }
 
-// Force on i and torques on i and j of a touching pair; false if its centres coincide (no normal;
-// unreachable after validation, which refuses overlaps beyond δ*).
+// A pair that does not touch has no force and no history (MODEL.md normal step 6); most
+// candidates are already clear, so write only when there is something to drop.
+HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
+    if (v.deltaMax[k] != 0) {
+        v.deltaMax[k] = 0;
+        if (v.xi) v.xi[k].setZero();
+    }
+}
+
+// Force on i and torques on i and j of candidate pair k, its history updated; false if it does
+// not touch (or its centres coincide: no normal; unreachable after validation, which refuses
+// overlaps beyond δ*). `phys` holds the material pair's Ip2 mix, copied only when the material
+// pair differs from the previous pair's (`last`).
 template <class Fx>
-HEALDEM_INLINE bool pairContact(const Scene& s, const Pair& pr, const Vector3r& rij, const HealPhys& phys,
-                                HealHistory& h, Vector3r& f, Vector3r& ti, Vector3r& tj) {
-    const Particles& p = s.particles;
+HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f,
+                              Vector3r& ti, Vector3r& tj) {
+    Vector3r rij;
     ScGeom g{};
+    const Pair& pr = v.pairs[k];
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
-    if (!Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, p.radius[pr.i], p.radius[pr.j], p.vel[pr.i],
-                                                              p.vel[pr.j], p.angVel[pr.i], p.angVel[pr.j], g))
+    if (!pairTouches(v, k, rij) ||
+        !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], v.vel[pr.i],
+                                                              v.vel[pr.j], v.angVel[pr.i], v.angVel[pr.j], g)) {
+        dropHistory(v, k);
         return false;
-    const Real kc = Fx::adhesion ? contactKc(p.kc[pr.i], p.kc[pr.j]) : Real(0);
+    }
+    const std::size_t m = v.material[pr.i] * v.nMat + v.material[pr.j];
+    if (m != last) {
+        phys = v.unitPhys[m];
+        last = m;
+    }
+    phys.deltaStar = v.deltaStar[k];
+    phys.plasticSlope = v.slope[k];
+    HealHistory h;
+    h.deltaMax = v.deltaMax[k];
+    if (Fx::friction && v.xi) h.xi = v.xi[k];
+    const Real kc = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
     LudingForce lf;
-    Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
+    Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, v.dt, h, lf);
+    v.deltaMax[k] = h.deltaMax;
     f = lf.fn * g.normal;
     if (Fx::friction) {
+        if (v.xi) v.xi[k] = h.xi;
         f += lf.ft;
         const Vector3r nxft = g.normal.cross(lf.ft);
         ti = -g.armI * nxft;  // q_i = -a'_i n × f_t
@@ -72,12 +103,46 @@ HEALDEM_INLINE bool pairContact(const Scene& s, const Pair& pr, const Vector3r& 
     return true;
 }
 
-// A pair that does not touch has no force and no history (MODEL.md normal step 6); most
-// candidates are already clear, so write only when there is something to drop.
-HEALDEM_INLINE void dropHistory(ContactStore& c, std::size_t k, bool tangential) {
-    if (c.deltaMax[k] != 0) {
-        c.deltaMax[k] = 0;
-        if (tangential) c.xi[k].setZero();
+PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vector<Real>& slope,
+                  const std::vector<Vector3r>& shift, const std::vector<HealPhys>& unitPhys, std::size_t nMat) {
+    Particles& p = s.particles;
+    ContactStore& c = s.contacts;
+    return PairView{c.pairs.data(), p.pos.data(), p.vel.data(), p.angVel.data(),
+                    s.cell.enabled ? shift.data() : nullptr, p.radius.data(), p.kc.data(), deltaStar.data(),
+                    slope.data(), p.material.data(), p.force.data(), p.torque.data(),
+                    c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(), unitPhys.data(), nMat, s.dt};
+}
+
+// Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force and
+// torque stay in registers over its run (the same additions in the same order as adding to memory
+// each time), j's are added to memory. A cross pair (slot[k] >= 0) was computed already: its i
+// side comes from its record, its j side was added by j's owner.
+template <class Fx, class Result>
+HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
+                             const Result* crossOut, HealPhys& phys, std::size_t& last) {
+    Vector3r f, ti, tj;
+    for (std::size_t k = k0; k < k1;) {
+        const std::int32_t i = v.pairs[k].i;
+        Vector3r fi = v.force[i], qi = Fx::friction ? v.torque[i] : Vector3r::Zero();
+        for (; k < k1 && v.pairs[k].i == i; ++k) {
+            if (slot && slot[k] >= 0) {
+                const Result& r = crossOut[slot[k]];
+                if (!r.touching) continue;
+                fi += r.f;
+                if (Fx::friction) qi += r.qi;
+                continue;
+            }
+            if (!pairForce<Fx>(v, k, phys, last, f, ti, tj)) continue;
+            const std::int32_t j = v.pairs[k].j;
+            fi += f;
+            v.force[j] -= f;
+            if (Fx::friction) {
+                qi += ti;
+                v.torque[j] += tj;
+            }
+        }
+        v.force[i] = fi;
+        if (Fx::friction) v.torque[i] = qi;
     }
 }
 
@@ -142,11 +207,12 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     // A virgin contact (no history) deeper than δ* is a placement error, not physics.
     const Particles& p = scene.particles;
     ContactStore& c = scene.contacts;
+    const PairView v = makeView(scene, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_);
     for (std::size_t k = 0; k < c.size(); ++k) {
         if (c.deltaMax[k] > 0) continue;
         const Pair& pr = c.pairs[k];
         Vector3r rij;
-        if (!pairTouches(p, pr, scene.cell.enabled ? &pairShift_[k] : nullptr, rij)) continue;
+        if (!pairTouches(v, k, rij)) continue;
         const Real delta = p.radius[pr.i] + p.radius[pr.j] - rij.norm();
         const Real deltaStar = pairDeltaStar_[k];
         if (adoptOverlaps && delta > 0) {
@@ -232,75 +298,22 @@ void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
     if (pairVersion_ != c.version) refreshPairConstants(s);
-    const Real* ds = pairDeltaStar_.data();
-    const Real* slope = pairSlope_.data();
-    const Vector3r* shift = s.cell.enabled ? pairShift_.data() : nullptr;
-    const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
-    const std::size_t nm = nMat_;
-
-    // Force on i and torques of pair k, with its history updated; false if not touching.
-    auto compute = [&](std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f, Vector3r& ti,
-                       Vector3r& tj) __attribute__((always_inline)) {
-        const Pair& pr = c.pairs[k];
-        Vector3r rij;
-        if (!pairTouches(p, pr, shift ? shift + k : nullptr, rij)) {
-            dropHistory(c, k, tang);
-            return false;
-        }
-        HealHistory h = loadHistory(c.deltaMax, c.xi, k, tang);
-        pairPhys(unitPhys_, p.material[pr.i] * nm + p.material[pr.j], ds[k], slope[k], phys, last);
-        if (!pairContact<Fx>(s, pr, rij, phys, h, f, ti, tj)) {
-            dropHistory(c, k, tang);
-            return false;
-        }
-        storeHistory(c.deltaMax, c.xi, k, tang, h);
-        return true;
-    };
-    // Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force
-    // and torque stay in registers over its run (the same additions in the same order as adding
-    // to memory each time), j's are added to memory. A cross pair (slot >= 0) was computed
-    // already: its i side comes from the record, its j side was added by j's owner.
-    auto block = [&](std::size_t k0, std::size_t k1, const std::int32_t* slot, HealPhys& phys,
-                     std::size_t& last) __attribute__((always_inline)) {
-        Vector3r f, ti, tj;
-        for (std::size_t k = k0; k < k1;) {
-            const std::int32_t i = c.pairs[k].i;
-            Vector3r fi = p.force[i], qi = Fx::friction ? p.torque[i] : Vector3r::Zero();
-            for (; k < k1 && c.pairs[k].i == i; ++k) {
-                if (slot && slot[k] >= 0) {
-                    const PairResult& r = crossOut_[slot[k]];
-                    if (!r.touching) continue;
-                    fi += r.f;
-                    if (Fx::friction) qi += r.qi;
-                    continue;
-                }
-                if (!compute(k, phys, last, f, ti, tj)) continue;
-                fi += f;
-                p.force[c.pairs[k].j] -= f;
-                if (Fx::friction) {
-                    qi += ti;
-                    p.torque[c.pairs[k].j] += tj;
-                }
-            }
-            p.force[i] = fi;
-            if (Fx::friction) p.torque[i] = qi;
-        }
-    };
-
+    const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_);
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
     if (s.threads == 1) {
-        block(0, c.size(), nullptr, phys, last);
+        blockSum<Fx, PairResult>(v, 0, c.size(), nullptr, nullptr, phys, last);
     } else {
         if (blockVersion_ != c.version || blockThreads_ != s.threads) planBlocks(s, s.threads);
         const long nCross = static_cast<long>(cross_.size());
 #pragma omp parallel num_threads(s.threads) firstprivate(phys, last)
         {
+            const PairView tv = v;  // this thread's own copy: kept in registers, never reloaded
             // 1. Cross pairs, shared among all threads.
 #pragma omp for schedule(static)
             for (long x = 0; x < nCross; ++x) {
                 PairResult& r = crossOut_[x];
-                r.touching = compute(cross_[x], phys, last, r.f, r.qi, r.qj);
+                r.touching = pairForce<Fx>(tv, cross_[x], phys, last, r.f, r.qi, r.qj);
             }
             // 2. Each thread its block: first the cross pairs' j sides (smaller pair indices than
             //    any pair of the block), then the block's pairs in order.
@@ -313,7 +326,7 @@ void InteractionLoop::step(Scene& s) {
                     if (Fx::friction) p.torque[q] += r.qj;
                 }
             }
-            block(blockPair_[t], blockPair_[t + 1], crossSlot_.data(), phys, last);
+            blockSum<Fx>(tv, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossOut_.data(), phys, last);
         }
     }
     wallForces<Fx>(s);

@@ -41,9 +41,9 @@ struct Law2_ScGeom_HealPhys_Luding {
         const Real d = g.delta;
         const bool virgin = d >= h.deltaMax;
         h.deltaMax = std::min(std::max(h.deltaMax, d), p.deltaStar);
-        const Real kStar = p.k1 + p.plasticSlope * h.deltaMax;  // k*(δmax), linear in δmax
-        const Real delta0 = (1 - p.k1 / kStar) * h.deltaMax;     // plastic overlap: f(δ0) = 0
-        f.fHys = kStar * (d - delta0);
+        // k*(δ - δ0) with k* = k1 + s δmax (s = (k2-k1)/δ*) and k* δ0 = (k* - k1) δmax: the same
+        // line written without the division by k*; exactly k1 δ on virgin loading (δmax = δ).
+        f.fHys = p.k1 * d + p.plasticSlope * h.deltaMax * (d - h.deltaMax);
         const Real kcEff = Fx::adhesion ? kc : Real(0);
         if (f.fHys < -kcEff * d) {
             // Adhesive branch: stay on -k'c δ and lower δmax so that the un/reloading line
@@ -70,11 +70,12 @@ struct Law2_ScGeom_HealPhys_Luding {
         //    c = n·ξ and rescale by sqrt(|ξ|²/(|ξ|² - c²)) = 1/sqrt(1 - ε), ε = c²/|ξ|². The plane
         //    turns by a small angle per step, ε ≲ (ω Δt)², where the series 1 + ε/2 + 3ε²/8 is
         //    exact to rounding (the next term, 5ε³/16, is below 1e-18 for ε < 1e-6) and spares a
-        //    square root on the per-contact critical path.
+        //    square root on the per-contact critical path. Below ε = 1e-16 the factor rounds to
+        //    exactly 1 (ε/2 < 2^-53), so the division for ε is skipped there (slow contacts).
         const Real len2 = xi.squaredNorm();
-        if (len2 > 0) {
-            const Real c = g.normal.dot(xi);
-            xi -= c * g.normal;
+        const Real c = g.normal.dot(xi);
+        xi -= c * g.normal;
+        if (c * c >= Real(1e-16) * len2 && len2 > 0) {
             const Real eps = c * c / len2;
             xi *= eps < Real(1e-6) ? 1 + eps * (Real(0.5) + Real(0.375) * eps)
                   : eps < 1        ? 1 / std::sqrt(1 - eps)

@@ -31,24 +31,36 @@ void Collider::start(Scene& scene) {
             }
         }
     }
+    if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
     if (needsRebuild(scene)) build(scene);
+    lanes_.assign(scene.threads, Lane{{0, 0}, sinceBuild_, 0});
 }
 
 void Collider::action(Scene& scene) {
-    ++sinceBuild_;
-    if (needsRebuild(scene)) build(scene);
+    Lane& me = lanes_[scene.rank()];
+    ++me.since;
+    me.tick ^= 1;
+    const Scene::Range r = scene.owned();
+    me.moved2[me.tick] = moved2(scene, r.begin, r.end);
+    scene.barrier();
+    Real worst = 0;
+    for (int t = 0; t < scene.team(); ++t) worst = std::max(worst, lanes_[t].moved2[me.tick]);
+    if (worst > skin * skin / 4 || (rebuildEvery > 0 && me.since >= rebuildEvery))
+        scene.serial([&] { build(scene); });
+}
+
+Real Collider::moved2(const Scene& scene, std::size_t begin, std::size_t end) const {
+    const Particles& p = scene.particles;
+    Real worst = 0;
+    for (std::size_t i = begin; i < end; ++i) worst = std::max(worst, (p.pos[i] - refPos_[i]).squaredNorm());
+    return worst;
 }
 
 bool Collider::needsRebuild(const Scene& scene) const {
-    const Particles& p = scene.particles;
-    if (refPos_.size() != p.size()) return true;
+    const std::size_t n = scene.particles.size();
+    if (refPos_.size() != n) return true;
     if (rebuildEvery > 0 && sinceBuild_ >= rebuildEvery) return true;
-    const Real limit2 = skin * skin / 4;
-    const long n = static_cast<long>(p.size());
-    Real worst = 0;
-#pragma omp parallel for schedule(static) reduction(max : worst) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
-    for (long i = 0; i < n; ++i) worst = std::max(worst, (p.pos[i] - refPos_[i]).squaredNorm());
-    return worst > limit2;
+    return moved2(scene, 0, n) > skin * skin / 4;
 }
 
 void Collider::build(Scene& scene) {
@@ -147,6 +159,7 @@ void Collider::build(Scene& scene) {
     scene.contacts.merge(std::move(fresh));
     refPos_ = p.pos;
     sinceBuild_ = 0;
+    for (Lane& l : lanes_) l.since = 0;
     ++rebuilds_;
 }
 

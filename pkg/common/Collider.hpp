@@ -17,6 +17,7 @@ public:
     long rebuildEvery = 0; // also rebuild every k steps (0: only when needed); for tests
 
     std::string name() const override { return "Collider"; }
+    bool shared() const override { return true; }
     void start(Scene& scene) override;
     void action(Scene& scene) override;
     void save(StateWriter& w) const override;
@@ -26,11 +27,21 @@ public:
     void build(Scene& scene);  // rebuild now
 
 private:
+    Real moved2(const Scene& scene, std::size_t begin, std::size_t end) const;  // largest squared displacement
     bool needsRebuild(const Scene& scene) const;
 
     std::vector<Vector3r> refPos_;  // positions at the last build
     long rebuilds_ = 0;
-    long sinceBuild_ = 0;
+    long sinceBuild_ = 0;           // steps since the last build (between runs)
+    // What each thread knows during a run: its particles' largest displacement (two slots,
+    // alternating by step, so that a thread a step ahead never overwrites what another still
+    // reads) and its own count of steps since the last build; all threads decide alike.
+    struct alignas(64) Lane {
+        Real moved2[2];
+        long since;
+        int tick;
+    };
+    std::vector<Lane> lanes_;
 };
 
 }  // namespace healdem

@@ -1,4 +1,4 @@
-// ForceResetter: zero every particle's force and torque at the start of a step.
+// ForceResetter: zero every particle's force and torque at the start of a step (each thread its own).
 #pragma once
 #include "../core/Engine.hpp"
 #include "../core/Scene.hpp"
@@ -8,12 +8,12 @@ namespace healdem {
 class ForceResetter : public Engine {
 public:
     std::string name() const override { return "ForceResetter"; }
+    bool shared() const override { return true; }
     void action(Scene& scene) override {
         Particles& p = scene.particles;
-        const long n = static_cast<long>(p.size());
         const bool rotation = scene.effects.rotation;
-#pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
-        for (long i = 0; i < n; ++i) {
+        const Scene::Range r = scene.owned();
+        for (std::size_t i = r.begin; i < r.end; ++i) {
             p.force[i].setZero();
             if (rotation) p.torque[i].setZero();
         }

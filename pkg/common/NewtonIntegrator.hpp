@@ -22,13 +22,13 @@ public:
             invInertia_[i] = 1 / p.inertia(i);
         }
     }
+    bool shared() const override { return true; }
     void action(Scene& scene) override {
         Particles& p = scene.particles;
-        const long n = static_cast<long>(p.size());
         const Real dt = scene.dt;
         const bool rotation = scene.effects.rotation;
-#pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
-        for (long i = 0; i < n; ++i) {
+        const Scene::Range r = scene.owned();
+        for (std::size_t i = r.begin; i < r.end; ++i) {
             leapfrogTranslate(p.pos[i], p.vel[i], p.force[i], invMass_[i], dt);
             if (rotation) leapfrogRotate(p.angVel[i], p.torque[i], invInertia_[i], dt);
         }

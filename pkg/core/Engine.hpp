@@ -19,6 +19,12 @@ public:
     // Called when a run starts (after the scene has been validated): derive what the step needs.
     virtual void start(Scene&) {}
     virtual void action(Scene& scene) = 0;
+    // Threads: with several, Scene::run keeps one parallel region for the whole run. A shared
+    // engine's action is called on every thread and works on the particles that thread owns
+    // (Scene::owned), synchronising with Scene::barrier / Scene::serial; it must not throw (its
+    // checks belong in start(), its failures in a Scene::serial part). Any other engine runs on
+    // one thread between barriers.
+    virtual bool shared() const { return false; }
     // Parameters and state, for state files (pkg/core/StateFile.hpp).
     virtual void save(StateWriter&) const {}
     virtual void load(StateReader&) {}

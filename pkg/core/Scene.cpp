@@ -1,5 +1,7 @@
 #include "Scene.hpp"
 
+#include <omp.h>
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -188,12 +190,80 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
     if (steps < 0) invalid("steps", static_cast<Real>(steps), ">= 0");
     if (checkEvery < 1) invalid("check_every", static_cast<Real>(checkEvery), ">= 1");
     start();
-    for (long s = 0; s < steps; ++s) {
-        for (auto& e : engines) e->action(*this);
-        time += dt;
-        ++step;
-        if (poll && (s + 1) % checkEvery == 0 && poll()) break;
+    const std::size_t n = particles.size();
+    if (share.size() != static_cast<std::size_t>(threads) + 1 || share.back() != n) {
+        share.resize(threads + 1);
+        for (int t = 0; t <= threads; ++t) share[t] = n * t / threads;
     }
+    halted_ = false;
+    error_ = nullptr;
+    if (threads == 1) {
+        runSteps(steps, poll, checkEvery);
+    } else {
+        // One parallel region for the whole run: a fork and join costs several µs here, a step
+        // of a few thousand particles some tens (doc/performance.md).
+#pragma omp parallel num_threads(threads)
+        {
+#pragma omp single
+            {
+                team_ = omp_get_num_threads();  // fewer than asked if OpenMP limits them
+                if (team_ != threads) {
+                    share.resize(team_ + 1);
+                    for (int t = 0; t <= team_; ++t) share[t] = n * t / team_;
+                }
+            }
+            runSteps(steps, poll, checkEvery);
+        }
+        team_ = 1;
+    }
+    if (error_) std::rethrow_exception(error_);
+}
+
+void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEvery) {
+    for (long s = 0; s < steps && !halted_; ++s) {
+        for (auto& e : engines) {
+            if (e->shared()) {
+                e->action(*this);
+            } else {
+                serial([&] { e->action(*this); });
+            }
+            if (halted_) return;
+        }
+        // time and step are only read in serial parts and between runs.
+        if (rank() == 0) {
+            time += dt;
+            ++step;
+        }
+        if (poll && (s + 1) % checkEvery == 0) serial([&] { halted_ = poll(); });
+    }
+}
+
+int Scene::rank() const { return team_ > 1 ? omp_get_thread_num() : 0; }
+
+Scene::Range Scene::owned() const {
+    if (team_ == 1) return {0, particles.size()};
+    const int t = omp_get_thread_num();
+    return {share[t], share[t + 1]};
+}
+
+void Scene::barrier() const {
+    if (team_ > 1) {
+#pragma omp barrier
+    }
+}
+
+bool Scene::serial(const std::function<void()>& fn) {
+    barrier();
+    if (rank() == 0) {
+        try {
+            fn();
+        } catch (...) {
+            error_ = std::current_exception();
+            halted_ = true;
+        }
+    }
+    barrier();
+    return !halted_;
 }
 
 Real defaultWallMass(Real totalMass, std::size_t n) { return totalMass / std::cbrt(static_cast<Real>(n)); }

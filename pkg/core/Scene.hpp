@@ -1,6 +1,7 @@
 // Scene: particles, materials, walls, the optional periodic cell, the contact store and the
 // engine list; `run` executes the engine list step after step in C++.
 #pragma once
+#include <exception>
 #include <functional>
 #include <memory>
 #include <string>
@@ -72,16 +73,34 @@ public:
 
     void start();  // validate, derive effects, check dt and the engine list, start engines
 
+    // Inside a run: the calling thread's number, the team size (1 outside a parallel run), the
+    // particles [begin, end) it owns, a barrier for the team, and `fn` run once, on thread 0,
+    // between barriers; serial() returns false (on every thread) once a run has been halted,
+    // e.g. by an exception in such a part (rethrown when the run ends). Every engine integrates,
+    // resets and damps the particles their thread owns, the same ones whose pair forces it sums
+    // (InteractionLoop sets the shares), so a particle's data stays in one core's cache.
+    struct Range {
+        std::size_t begin, end;
+    };
+    int rank() const;
+    int team() const { return team_; }
+    Range owned() const;
+    void barrier() const;
+    bool serial(const std::function<void()>& fn);
+    bool halted() const { return halted_; }
+    // Thread t owns particles [share[t], share[t+1]); set when a run starts (equal shares) and by
+    // the InteractionLoop in a serial part (balanced by pairs).
+    std::vector<std::size_t> share;
+
 private:
     void checkEngineOrder() const;
     void say(const std::string& m);
+    void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
     std::string lastEffectsLine_;
+    int team_ = 1;
+    bool halted_ = false;
+    std::exception_ptr error_;
 };
-
-// Whether a cheap per-particle loop (reset, integrate, damp) is worth a parallel region: one
-// costs about 4 µs to fork and join on the 2-core machines here, more than such a loop over a
-// few thousand particles takes alone (doc/performance.md).
-inline bool parallelWorth(const Scene& s, std::size_t n) { return s.threads > 1 && n > 20000; }
 
 // Default mass of a pressure-controlled wall: the mass of one layer of particles,
 // M_total / N^(1/3) (doc/engine.md "Walls").

@@ -19,12 +19,12 @@ public:
     }
     void declare(Effects& fx) const override { fx.backgroundDamping = gammaB > 0 || gammaBr > 0; }
     void start(Scene&) override { validate(); }
+    bool shared() const override { return true; }
     void action(Scene& scene) override {
         Particles& p = scene.particles;
-        const long n = static_cast<long>(p.size());
         const bool rotation = scene.effects.rotation && gammaBr > 0;
-#pragma omp parallel for schedule(static) num_threads(scene.threads) if (parallelWorth(scene, p.size()))
-        for (long i = 0; i < n; ++i) {
+        const Scene::Range r = scene.owned();
+        for (std::size_t i = r.begin; i < r.end; ++i) {
             p.force[i] -= gammaB * p.vel[i];
             if (rotation) p.torque[i] -= (gammaBr * p.radius[i] * p.radius[i]) * p.angVel[i];
         }

@@ -26,7 +26,7 @@ void Collider::save(StateWriter& w) const {
     w.integer("collider.rebuild_every", rebuildEvery);
     w.vectors("collider.reference_positions", refPos_);
     w.integer("collider.rebuilds", rebuilds_);
-    w.integer("collider.since_build", sinceBuild_);
+    w.integer("collider.since_build", lanes_.empty() ? sinceBuild_ : lanes_[0].since);
 }
 void Collider::load(StateReader& r) {
     skin = r.real("collider.skin");
@@ -34,6 +34,7 @@ void Collider::load(StateReader& r) {
     refPos_ = r.vectors("collider.reference_positions");
     rebuilds_ = r.integer("collider.rebuilds");
     sinceBuild_ = r.integer("collider.since_build");
+    lanes_.clear();
 }
 
 void InteractionLoop::save(StateWriter& w) const {

@@ -1,10 +1,10 @@
 #include "InteractionLoop.hpp"
 
-#include <omp.h>
-
 #include <algorithm>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
@@ -43,10 +43,11 @@ struct PairView {
     Real dt;
 };
 
-// r_ij = r_i - r_j of a candidate pair (with its periodic image shift, if any); true if touching.
-HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, Vector3r& rij) {
+// r_ij = r_i - r_j of candidate pair k, j at xj (with its periodic image shift, if any); true if
+// touching.
+HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r& xj, Vector3r& rij) {
     const Pair& pr = v.pairs[k];
-    rij = v.pos[pr.i] - v.pos[pr.j];
+    rij = v.pos[pr.i] - xj;
     if (v.shift) rij += v.shift[k];
     const Real sumR = v.radius[pr.i] + v.radius[pr.j];
     return rij.squaredNorm() < sumR * sumR;
@@ -61,20 +62,21 @@ HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
     }
 }
 
-// Force on i and torques on i and j of candidate pair k, its history updated; false if it does
-// not touch (or its centres coincide: no normal; unreachable after validation, which refuses
-// overlaps beyond δ*). `phys` holds the material pair's Ip2 mix, copied only when the material
-// pair differs from the previous pair's (`last`).
+// Force on i and torques on i and j of candidate pair k, j at xj moving with vj, wj; its history
+// updated; false if it does not touch (or its centres coincide: no normal; unreachable after
+// validation, which refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix,
+// copied only when the material pair differs from the previous pair's (`last`).
 template <class Fx>
-HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f,
-                              Vector3r& ti, Vector3r& tj) {
+HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xj, const Vector3r& vj,
+                              const Vector3r& wj, HealPhys& phys, std::size_t& last, Vector3r& f, Vector3r& ti,
+                              Vector3r& tj) {
     Vector3r rij;
     ScGeom g{};
     const Pair& pr = v.pairs[k];
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
-    if (!pairTouches(v, k, rij) ||
-        !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], v.vel[pr.i],
-                                                              v.vel[pr.j], v.angVel[pr.i], v.angVel[pr.j], g)) {
+    if (!pairTouches(v, k, xj, rij) ||
+        !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], v.vel[pr.i], vj,
+                                                              v.angVel[pr.i], wj, g)) {
         dropHistory(v, k);
         return false;
     }
@@ -103,6 +105,13 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, HealPhys& phys, 
     return true;
 }
 
+template <class Fx>
+HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f,
+                              Vector3r& ti, Vector3r& tj) {
+    const std::int32_t j = v.pairs[k].j;
+    return pairForce<Fx>(v, k, v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj);
+}
+
 PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vector<Real>& slope,
                   const std::vector<Vector3r>& shift, const std::vector<HealPhys>& unitPhys, std::size_t nMat) {
     Particles& p = s.particles;
@@ -113,16 +122,24 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
                     c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(), unitPhys.data(), nMat, s.dt};
 }
 
+// One thread: no cross entries to take in.
+struct NoIntake {
+    HEALDEM_INLINE void upTo(std::int32_t) {}
+};
+
 // Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force and
 // torque stay in registers over its run (the same additions in the same order as adding to memory
 // each time), j's are added to memory. A cross pair (slot[k] >= 0) was computed already: its i
-// side comes from its record, its j side was added by j's owner.
-template <class Fx, class Result>
+// side comes from its record (its j side goes to j's owner). Before a particle's force is first
+// touched, `intake.upTo` adds the j sides of the cross entries it is j of (they come first in
+// pair order: their i belong to earlier threads).
+template <class Fx, class Result, class Intake>
 HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
-                             const Result* crossOut, HealPhys& phys, std::size_t& last) {
+                             const Result* crossOut, Intake& intake, HealPhys& phys, std::size_t& last) {
     Vector3r f, ti, tj;
     for (std::size_t k = k0; k < k1;) {
         const std::int32_t i = v.pairs[k].i;
+        intake.upTo(i);
         Vector3r fi = v.force[i], qi = Fx::friction ? v.torque[i] : Vector3r::Zero();
         for (; k < k1 && v.pairs[k].i == i; ++k) {
             if (slot && slot[k] >= 0) {
@@ -134,6 +151,7 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
             }
             if (!pairForce<Fx>(v, k, phys, last, f, ti, tj)) continue;
             const std::int32_t j = v.pairs[k].j;
+            intake.upTo(j);
             fi += f;
             v.force[j] -= f;
             if (Fx::friction) {
@@ -144,6 +162,68 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
         v.force[i] = fi;
         if (Fx::friction) v.torque[i] = qi;
     }
+}
+
+// Wait a moment for another thread to finish what this one needs next: spin at first (it is
+// usually a matter of ns), then yield the core (more threads than cores).
+HEALDEM_INLINE void relax(int spins) {
+    if (spins > 2000) {
+        std::this_thread::yield();
+        return;
+    }
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
+}
+
+// Several threads: the j sides of this thread's cross entries [e, end) (sorted by j), added to
+// its particles' forces in entry order, each once its producer has published it.
+template <class Fx>
+struct CrossIntake {
+    const std::int32_t* entryJ;
+    const std::int32_t* owner;
+    const CrossResult* out;
+    const CrossProgress* progress;
+    Vector3r *force, *torque;
+    std::size_t e, end;
+    std::uint64_t generation;
+    std::uint64_t* seen;
+    std::int32_t nextJ;
+
+    HEALDEM_INLINE void upTo(std::int32_t q) {
+        if (q >= nextJ) take(q);
+    }
+    __attribute__((noinline)) void take(std::int32_t q) {
+        for (; e < end && entryJ[e] <= q; ++e) {
+            const std::int32_t u = owner[e];
+            const std::uint64_t need = generation << 32 | (e + 1);
+            for (int spins = 0; seen[u] < need; ++spins) {
+                seen[u] = progress[u].done.load(std::memory_order_acquire);
+                if (seen[u] < need) relax(spins);
+            }
+            const CrossResult& r = out[e];
+            if (!r.touching) continue;
+            force[entryJ[e]] -= r.f;
+            if (Fx::friction) torque[entryJ[e]] += r.qj;
+        }
+        nextJ = e < end ? entryJ[e] : std::numeric_limits<std::int32_t>::max();
+    }
+};
+
+// Several threads: compute this thread's cross entries (ascending), j's data from the halo, and
+// publish them every 16 entries and at the end.
+template <class Fx>
+HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int32_t>& mine, const std::int32_t* entryPair,
+                                   const CrossHalo* halo, CrossResult* out, CrossProgress& progress,
+                                   std::uint64_t generation, std::size_t nEntries, HealPhys& phys, std::size_t& last) {
+    for (std::size_t n = 0; n < mine.size(); ++n) {
+        const std::int32_t e = mine[n];
+        CrossResult& r = out[e];
+        const CrossHalo& h = halo[e];
+        r.touching = pairForce<Fx>(v, entryPair[e], h.pos, h.vel, h.angVel, phys, last, r.f, r.qi, r.qj);
+        if ((n & 15) == 15) progress.done.store(generation << 32 | (e + 1), std::memory_order_release);
+    }
+    progress.done.store(generation << 32 | nEntries, std::memory_order_release);
 }
 
 }  // namespace
@@ -162,6 +242,7 @@ void InteractionLoop::start(Scene& scene) {
             unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(scene.materials[a], scene.walls[w], 1);
     wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
     refreshPairConstants(scene);
+    planTeam_ = 0;  // plan the threads' shares afresh in the first step
     checkInitialOverlaps(scene);
 
     const Effects& fx = scene.effects;
@@ -212,7 +293,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
         if (c.deltaMax[k] > 0) continue;
         const Pair& pr = c.pairs[k];
         Vector3r rij;
-        if (!pairTouches(v, k, rij)) continue;
+        if (!pairTouches(v, k, p.pos[pr.j], rij)) continue;
         const Real delta = p.radius[pr.i] + p.radius[pr.j] - rij.norm();
         const Real deltaStar = pairDeltaStar_[k];
         if (adoptOverlaps && delta > 0) {
@@ -245,139 +326,159 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     }
 }
 
-void InteractionLoop::planBlocks(const Scene& scene, int threads) {
-    // Split the particles into `threads` blocks [blockFirst_[t], blockFirst_[t+1]); block t owns
-    // its particles' pairs as i (a contiguous range, the pairs being sorted by i). A pair whose j
-    // lies in a later block is a cross pair: computed first, by all threads, into a record, so
-    // that j's owner can add it before any of its own pairs, exactly where the one-thread order
-    // puts it. A thread's work is then its block's other pairs plus a share of the cross pairs;
-    // with W(B) = #pairs with i < B + #pairs with j < B, equal steps of W balance it (exactly for
-    // two threads: both then get (P + C)/2 - C/2... i.e. P/2 pair evaluations).
+void InteractionLoop::planBlocks(Scene& scene) {
+    // Thread t owns particles [share[t], share[t+1]) and computes the pairs whose i it owns: a
+    // contiguous range of the pair list (sorted by i), of equal length for every thread. A pair
+    // whose j a later thread owns is a cross entry (see the header).
+    const int team = scene.team();
     const ContactStore& c = scene.contacts;
     const std::size_t n = scene.particles.size(), nPairs = c.size();
-    std::vector<std::int64_t> weight(n + 1, 0);  // prefix sums of W
-    for (const Pair& pr : c.pairs) {
-        ++weight[pr.i + 1];
-        ++weight[pr.j + 1];
-    }
-    for (std::size_t q = 0; q < n; ++q) weight[q + 1] += weight[q];
-    blockFirst_.assign(threads + 1, static_cast<std::int32_t>(n));
-    blockPair_.assign(threads + 1, static_cast<std::int64_t>(nPairs));
-    blockFirst_[0] = 0;
+    std::vector<std::size_t>& share = scene.share;
+    share.assign(team + 1, n);
+    blockPair_.assign(team + 1, nPairs);
+    share[0] = 0;
     blockPair_[0] = 0;
-    for (int t = 1; t < threads; ++t) {
-        const std::int64_t target = weight[n] * t / threads;
-        const auto b = std::lower_bound(weight.begin(), weight.end(), target) - weight.begin();
-        blockFirst_[t] = std::max(blockFirst_[t - 1], static_cast<std::int32_t>(std::min<std::ptrdiff_t>(b, n)));
-        const Pair key{blockFirst_[t], -1, {0, 0, 0}};
+    for (int t = 1; t < team; ++t) {
+        const std::size_t target = nPairs * t / team;
+        share[t] = nPairs == 0 ? n * t / team : std::max(share[t - 1], target < nPairs ? std::size_t(c.pairs[target].i) : n);
+        const Pair key{static_cast<std::int32_t>(share[t]), -1, {0, 0, 0}};
         blockPair_[t] = std::lower_bound(c.pairs.begin(), c.pairs.end(), key) - c.pairs.begin();
     }
-    std::vector<std::int32_t> blockOf(n);
-    for (int t = 0; t < threads; ++t)
-        for (std::int32_t q = blockFirst_[t]; q < blockFirst_[t + 1]; ++q) blockOf[q] = t;
-    cross_.clear();
+    std::vector<std::int32_t> ownerOf(n);
+    for (int t = 0; t < team; ++t) std::fill(ownerOf.begin() + share[t], ownerOf.begin() + share[t + 1], t);
+    struct Entry {
+        std::int32_t j, i, k;
+        bool operator<(const Entry& o) const { return j < o.j || (j == o.j && i < o.i); }
+    };
+    std::vector<Entry> entries;
+    for (std::size_t k = 0; k < nPairs; ++k)
+        if (ownerOf[c.pairs[k].i] != ownerOf[c.pairs[k].j])
+            entries.push_back({c.pairs[k].j, c.pairs[k].i, static_cast<std::int32_t>(k)});
+    std::sort(entries.begin(), entries.end());
+    const std::size_t nEntries = entries.size();
     crossSlot_.assign(nPairs, -1);
-    crossJStart_.assign(n + 1, 0);
-    for (std::size_t k = 0; k < nPairs; ++k) {
-        if (blockOf[c.pairs[k].j] == blockOf[c.pairs[k].i]) continue;
-        crossSlot_[k] = static_cast<std::int32_t>(cross_.size());
-        cross_.push_back(static_cast<std::int32_t>(k));
-        ++crossJStart_[c.pairs[k].j + 1];
+    entryPair_.resize(nEntries);
+    entryJ_.resize(nEntries);
+    entryOwner_.resize(nEntries);
+    produce_.assign(team, {});
+    for (std::size_t e = 0; e < nEntries; ++e) {
+        entryPair_[e] = entries[e].k;
+        entryJ_[e] = entries[e].j;
+        entryOwner_[e] = ownerOf[entries[e].i];
+        crossSlot_[entries[e].k] = static_cast<std::int32_t>(e);
+        produce_[entryOwner_[e]].push_back(static_cast<std::int32_t>(e));
     }
-    for (std::size_t q = 0; q < n; ++q) crossJStart_[q + 1] += crossJStart_[q];
-    crossJ_.resize(cross_.size());
-    std::vector<std::int32_t> fill(crossJStart_.begin(), crossJStart_.end() - 1);
-    for (std::size_t x = 0; x < cross_.size(); ++x) crossJ_[fill[c.pairs[cross_[x]].j]++] = static_cast<std::int32_t>(x);
-    crossOut_.resize(cross_.size());
-    blockVersion_ = c.version;
-    blockThreads_ = threads;
+    entryFirst_.resize(team + 1);
+    for (int t = 0; t <= team; ++t)
+        entryFirst_[t] = std::lower_bound(entryJ_.begin(), entryJ_.end(), static_cast<std::int32_t>(share[t])) - entryJ_.begin();
+    crossOut_.resize(nEntries);
+    halo_.resize(nEntries);
+    // Fresh progress and generations together, so that no earlier step's progress looks current.
+    progress_ = std::make_unique<CrossProgress[]>(team);
+    lanes_.assign(team, Lane{0, std::vector<std::uint64_t>(team, 0)});
+    planVersion_ = c.version;
+    planTeam_ = team;
 }
 
 template <class Fx>
 void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
-    if (pairVersion_ != c.version) refreshPairConstants(s);
+    const int team = s.team();
+    if (pairVersion_ != c.version || (team > 1 && (planVersion_ != c.version || planTeam_ != team))) {
+        const bool ok = s.serial([&] {
+            if (pairVersion_ != c.version) refreshPairConstants(s);
+            if (team > 1) planBlocks(s);
+        });
+        if (!ok) return;
+    }
     const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_);
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
-    if (s.threads == 1) {
-        blockSum<Fx, PairResult>(v, 0, c.size(), nullptr, nullptr, phys, last);
-    } else {
-        if (blockVersion_ != c.version || blockThreads_ != s.threads) planBlocks(s, s.threads);
-        const long nCross = static_cast<long>(cross_.size());
-#pragma omp parallel num_threads(s.threads) firstprivate(phys, last)
-        {
-            const PairView tv = v;  // this thread's own copy: kept in registers, never reloaded
-            // 1. Cross pairs, shared among all threads.
-#pragma omp for schedule(static)
-            for (long x = 0; x < nCross; ++x) {
-                PairResult& r = crossOut_[x];
-                r.touching = pairForce<Fx>(tv, cross_[x], phys, last, r.f, r.qi, r.qj);
-            }
-            // 2. Each thread its block: first the cross pairs' j sides (smaller pair indices than
-            //    any pair of the block), then the block's pairs in order.
-            const int t = omp_get_thread_num();
-            for (std::int32_t q = blockFirst_[t]; q < blockFirst_[t + 1]; ++q) {
-                for (std::int32_t e = crossJStart_[q]; e < crossJStart_[q + 1]; ++e) {
-                    const PairResult& r = crossOut_[crossJ_[e]];
-                    if (!r.touching) continue;
-                    p.force[q] -= r.f;
-                    if (Fx::friction) p.torque[q] += r.qj;
-                }
-            }
-            blockSum<Fx>(tv, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossOut_.data(), phys, last);
-        }
+    if (team == 1) {
+        NoIntake none;
+        blockSum<Fx, CrossResult>(v, 0, c.size(), nullptr, nullptr, none, phys, last);
+        wallForces<Fx>(s);
+        sumWallLoads(s);
+        return;
     }
+    const int t = s.rank();
+    Lane& lane = lanes_[t];
+    ++lane.generation;
+    // 1. The halo: this thread's particles as the j of cross entries, for their producers.
+    constexpr bool velocity = Fx::normalViscosity || Fx::friction;
+    for (std::size_t e = entryFirst_[t]; e < entryFirst_[t + 1]; ++e) {
+        const std::int32_t j = entryJ_[e];
+        halo_[e].pos = p.pos[j];
+        if (velocity) halo_[e].vel = p.vel[j];
+        if (Fx::friction) halo_[e].angVel = p.angVel[j];
+    }
+    s.barrier();
+    // 2. This thread's cross entries, published as they are done.
+    produceEntries<Fx>(v, produce_[t], entryPair_.data(), halo_.data(), crossOut_.data(), progress_[t],
+                       lane.generation, entryPair_.size(), phys, last);
+    // 3. Its block, taking in the j sides of the entries of its particles on the way.
+    CrossIntake<Fx> intake{entryJ_.data(), entryOwner_.data(), crossOut_.data(), progress_.get(),
+                           p.force.data(),  p.torque.data(),   entryFirst_[t],   entryFirst_[t + 1],
+                           lane.generation, lane.seen.data(),  -1};
+    intake.upTo(-1);  // sets nextJ
+    blockSum<Fx>(v, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossOut_.data(), intake, phys, last);
+    intake.upTo(std::numeric_limits<std::int32_t>::max());
     wallForces<Fx>(s);
+    if (s.walls.empty()) {
+        if (t == 0) sumWallLoads(s);  // only the box edges: nothing to wait for
+    } else {
+        s.serial([&] { sumWallLoads(s); });
+    }
 }
 
 template <class Fx>
 void InteractionLoop::wallForces(Scene& s) {
     Particles& p = s.particles;
-    const long n = static_cast<long>(p.size());
-    const std::size_t nw = s.walls.size();
+    const std::size_t n = p.size(), nw = s.walls.size();
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
-    if (nw > 0) {
-#pragma omp parallel for schedule(static) num_threads(s.threads) if (parallelWorth(s, p.size()))
-        for (long i = 0; i < n; ++i) {
-            for (std::size_t w = 0; w < nw; ++w) {
-                const Wall& wall = s.walls[w];
-                WallContacts& wc = s.wallContacts[w];
-                Real& load = wallLoad_[w * n + i];
-                load = 0;
-                // Cheap rejection before the full geometry: most particles touch no wall.
-                const Real gap = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i];
-                if (gap >= 0) {
-                    if (wc.deltaMax[i] != 0) {
-                        wc.deltaMax[i] = 0;
-                        if (tang) wc.xi[i].setZero();
-                    }
-                    continue;
+    const Scene::Range r = s.owned();
+    for (std::size_t w = 0; w < nw; ++w) {
+        const Wall& wall = s.walls[w];
+        WallContacts& wc = s.wallContacts[w];
+        for (std::size_t i = r.begin; i < r.end; ++i) {
+            Real& load = wallLoad_[w * n + i];
+            load = 0;
+            // Cheap rejection before the full geometry: most particles touch no wall.
+            const Real gap = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i];
+            if (gap >= 0) {
+                if (wc.deltaMax[i] != 0) {
+                    wc.deltaMax[i] = 0;
+                    if (tang) wc.xi[i].setZero();
                 }
-                ScGeom g{};
-                Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, p.pos[i], p.radius[i], p.vel[i], p.angVel[i], g);
-                const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
-                HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
-                LudingForce lf;
-                Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, Fx::adhesion ? wall.kc : Real(0), s.dt, h, lf);
-                storeHistory(wc.deltaMax, wc.xi, i, tang, h);
-                p.force[i] += lf.fn * g.normal;
-                if (Fx::friction) {
-                    p.force[i] += lf.ft;
-                    p.torque[i] -= g.armI * g.normal.cross(lf.ft);
-                }
-                load = lf.fn;
+                continue;
             }
+            ScGeom g{};
+            Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, p.pos[i], p.radius[i], p.vel[i], p.angVel[i], g);
+            const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
+            HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
+            LudingForce lf;
+            Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, Fx::adhesion ? wall.kc : Real(0), s.dt, h, lf);
+            storeHistory(wc.deltaMax, wc.xi, i, tang, h);
+            p.force[i] += lf.fn * g.normal;
+            if (Fx::friction) {
+                p.force[i] += lf.ft;
+                p.torque[i] -= g.armI * g.normal.cross(lf.ft);
+            }
+            load = lf.fn;
         }
     }
+}
+
+void InteractionLoop::sumWallLoads(Scene& s) {
     // Loads in particle order (deterministic), areas from the current box.
-    for (std::size_t w = 0; w < nw; ++w) {
+    const std::size_t n = s.particles.size();
+    for (std::size_t w = 0; w < s.walls.size(); ++w) {
         Wall& wall = s.walls[w];
         Real sum = 0;
         int count = 0;
-        for (long i = 0; i < n; ++i) {
+        for (std::size_t i = 0; i < n; ++i) {
             sum += wallLoad_[w * n + i];
             count += s.wallContacts[w].deltaMax[i] > 0;
         }

@@ -4,10 +4,15 @@
 // chosen when a run starts: a scene pays only for the physics it has.
 //
 // Determinism: pair forces are summed per particle in increasing pair index, whatever the thread
-// count (one thread scatters in pair order; several split the pairs into blocks by i and compute
-// the pairs crossing between blocks first, so that each block can be summed in the same order),
-// and wall loads are summed in particle order.
+// count, and wall loads in particle order. One thread scatters in pair order. With several,
+// thread t owns the particles [share[t], share[t+1]) (Scene::share, balanced by pairs) and
+// computes the pairs whose i it owns; a pair whose j belongs to a later thread (a cross pair)
+// is computed first, in the order j's owner needs it, from j's data packed by j's owner (a
+// halo), and its j side handed over through a record, published as it goes. Each thread thus
+// reads and writes only its own particles, apart from the halo and the records.
 #pragma once
+#include <atomic>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +21,18 @@
 #include "HealPhys.hpp"
 
 namespace healdem {
+
+// What a cross pair hands over: computed by i's owner, its j side added by j's owner.
+struct CrossResult {
+    Vector3r f, qi, qj;  // force on i, torques on i and j
+    bool touching;
+};
+struct CrossHalo {
+    Vector3r pos, vel, angVel;  // j's, packed by j's owner for i's owner
+};
+struct alignas(64) CrossProgress {
+    std::atomic<std::uint64_t> done{0};  // generation << 32 | bound: the producer's entries below it are done
+};
 
 class InteractionLoop : public Engine {
 public:
@@ -27,6 +44,7 @@ public:
     bool adoptOverlaps = false;
 
     std::string name() const override { return "InteractionLoop"; }
+    bool shared() const override { return true; }
     void start(Scene& scene) override;
     void action(Scene& scene) override { (this->*kernel_)(scene); }
     void save(StateWriter& w) const override;
@@ -39,6 +57,7 @@ private:
     void step(Scene& scene);
     template <class Fx>
     void wallForces(Scene& scene);
+    void sumWallLoads(Scene& scene);
     void checkInitialOverlaps(Scene& scene) const;
     void refreshPairConstants(const Scene& scene);
 
@@ -48,26 +67,32 @@ private:
     std::size_t nMat_ = 0;
     std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2)
     std::vector<HealPhys> unitWallPhys_;  // per (wall, material), for a12 = 1
-    // δ* and (k2-k1)/δ* of each candidate pair (they depend on its a12) and its image offset, valid for pair list
-    // `pairVersion_`: spares the law two divisions per contact and step.
+    // δ* and (k2-k1)/δ* of each candidate pair (they depend on its a12) and its image offset,
+    // valid for pair list `pairVersion_`: spares the law two divisions per contact and step.
     std::vector<Real> pairDeltaStar_, pairSlope_;
     std::vector<Vector3r> pairShift_;  // periodic image offset shift ⊙ L of each pair
     std::uint64_t pairVersion_ = ~std::uint64_t(0);
-    // Several threads (InteractionLoop.cpp, planBlocks): blocks of pairs by i, and the cross
-    // pairs (j in a later block) computed first into records.
-    struct PairResult {
-        Vector3r f, qi, qj;  // force on i, torques on i and j
-        bool touching;
+
+    // Several threads (InteractionLoop.cpp, planBlocks). Cross entries e: the cross pairs sorted
+    // by (j, i), the order in which j's owner adds their j sides.
+    struct alignas(64) Lane {
+        std::uint64_t generation = 0;      // steps run by this thread (the same on all threads)
+        std::vector<std::uint64_t> seen;   // the last progress read from each producer
     };
-    void planBlocks(const Scene& scene, int threads);
-    std::vector<std::int32_t> blockFirst_;   // first particle of each block (+ end)
-    std::vector<std::int64_t> blockPair_;    // first pair of each block (+ end)
-    std::vector<std::int32_t> cross_;        // pair index of each cross pair
-    std::vector<std::int32_t> crossSlot_;    // per pair: its cross slot, or -1
-    std::vector<std::int32_t> crossJStart_, crossJ_;  // per particle: cross slots where it is j
-    std::vector<PairResult> crossOut_;
-    std::uint64_t blockVersion_ = ~std::uint64_t(0);
-    int blockThreads_ = 0;
+    void planBlocks(Scene& scene);
+    int planTeam_ = 0;
+    std::uint64_t planVersion_ = ~std::uint64_t(0);
+    std::vector<std::size_t> blockPair_;     // first pair of each thread's block (+ end)
+    std::vector<std::int32_t> crossSlot_;    // per pair: its cross entry, or -1
+    std::vector<std::int32_t> entryPair_;    // per entry: its pair
+    std::vector<std::int32_t> entryJ_;       // per entry: its j
+    std::vector<std::int32_t> entryOwner_;   // per entry: the thread that computes it (owner of i)
+    std::vector<std::size_t> entryFirst_;    // per thread: its entries as j's owner [first[t], first[t+1])
+    std::vector<std::vector<std::int32_t>> produce_;  // per thread: the entries it computes, ascending
+    std::vector<CrossResult> crossOut_;      // per entry
+    std::vector<CrossHalo> halo_;            // per entry
+    std::unique_ptr<CrossProgress[]> progress_;  // per thread
+    std::vector<Lane> lanes_;                // per thread
     std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact
 };
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import healdem
-from scenes import periodic_packing
+from scenes import engines, lattice_in_box, periodic_packing
 
 STATE = ("pos", "vel", "angvel", "force", "kc")
 
@@ -30,6 +30,53 @@ def test_same_numbers_for_one_and_two_threads_and_from_run_to_run():
     one = snapshot(dynamic(threads=1))
     assert_identical(one, snapshot(dynamic(threads=1)))
     assert_identical(one, snapshot(dynamic(threads=2)))
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_threads_keep_the_numbers_through_rebuilds_every_step(threads):
+    """Each rebuild re-plans the threads' shares and cross entries (3 threads: a thread that both
+    produces and takes in cross entries); the numbers stay those of one thread."""
+    one = dynamic(threads=1, steps=150, collider=healdem.Collider(rebuild_every=1))
+    many = dynamic(threads=threads, steps=150, collider=healdem.Collider(rebuild_every=1))
+    assert many.engines[1].rebuilds >= 150
+    assert_identical(snapshot(one), snapshot(many))
+
+
+def walled(threads):
+    """Frictional, adhesive spheres pushed together by six pressure walls, with a recorder."""
+    s = lattice_in_box(5, gap=0.02, material=healdem.HealMat(), velocity=0.02)
+    for w in s.walls:
+        w.set_pressure(healdem.Schedule.cosine_ramp(0.0, 0.5, 0.0, 0.01))
+    s.wall("x+").kc = 2.0
+    rec = healdem.Recorder(interval=50)
+    s.engines = engines(damping=healdem.BackgroundDamping(), recorder=rec)
+    s.threads = threads
+    s.run(1500)
+    return s, rec
+
+
+def test_walls_and_recorders_give_the_same_numbers_on_every_thread_count():
+    one, rec1 = walled(1)
+    assert min(w.contacts for w in one.walls) > 0  # the walls did push
+    for threads in (2, 3):
+        many, rec = walled(threads)
+        assert_identical(snapshot(one), snapshot(many))
+        assert [w.position for w in one.walls] == [w.position for w in many.walls]
+        assert [w.load for w in one.walls] == [w.load for w in many.walls]
+        t1, t = rec1.table(), rec.table()
+        assert t1.keys() == t.keys()
+        for key in t1:
+            assert np.array_equal(t1[key], t[key]), key
+
+
+def test_an_error_in_a_callback_ends_a_threaded_run_cleanly():
+    s = periodic_packing(velocity=0.05)
+    s.threads = 2
+    with pytest.raises(ZeroDivisionError):
+        s.run(10_000, until=lambda: 1 / 0, check_every=10)
+    assert s.step == 10  # stopped at the first check, every thread with it
+    s.run(5)  # and the scene runs on
+    assert s.step == 15
 
 
 def test_history_survives_neighbour_list_rebuilds():

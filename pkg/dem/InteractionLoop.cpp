@@ -45,9 +45,10 @@ struct PairView {
 
 // r_ij = r_i - r_j of candidate pair k, j at xj (with its periodic image shift, if any); true if
 // touching.
-HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r& xj, Vector3r& rij) {
+HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj,
+                                Vector3r& rij) {
     const Pair& pr = v.pairs[k];
-    rij = v.pos[pr.i] - xj;
+    rij = xi - xj;
     if (v.shift) rij += v.shift[k];
     const Real sumR = v.radius[pr.i] + v.radius[pr.j];
     return rij.squaredNorm() < sumR * sumR;
@@ -67,14 +68,14 @@ HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
 // validation, which refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix,
 // copied only when the material pair differs from the previous pair's (`last`).
 template <class Fx>
-HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xj, const Vector3r& vj,
-                              const Vector3r& wj, HealPhys& phys, std::size_t& last, Vector3r& f, Vector3r& ti,
-                              Vector3r& tj) {
+HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj,
+                              const Vector3r& vj, const Vector3r& wj, HealPhys& phys, std::size_t& last, Vector3r& f,
+                              Vector3r& ti, Vector3r& tj) {
     Vector3r rij;
     ScGeom g{};
     const Pair& pr = v.pairs[k];
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
-    if (!pairTouches(v, k, xj, rij) ||
+    if (!pairTouches(v, k, xi, xj, rij) ||
         !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], v.vel[pr.i], vj,
                                                               v.angVel[pr.i], wj, g)) {
         dropHistory(v, k);
@@ -109,7 +110,7 @@ template <class Fx>
 HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f,
                               Vector3r& ti, Vector3r& tj) {
     const std::int32_t j = v.pairs[k].j;
-    return pairForce<Fx>(v, k, v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj);
+    return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj);
 }
 
 PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vector<Real>& slope,
@@ -141,6 +142,7 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
         const std::int32_t i = v.pairs[k].i;
         intake.upTo(i);
         Vector3r fi = v.force[i], qi = Fx::friction ? v.torque[i] : Vector3r::Zero();
+        const Vector3r xi = v.pos[i];  // a local: the force stores below cannot touch it
         for (; k < k1 && v.pairs[k].i == i; ++k) {
             if (slot && slot[k] >= 0) {
                 const Result& r = crossOut[slot[k]];
@@ -149,8 +151,8 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
                 if (Fx::friction) qi += r.qi;
                 continue;
             }
-            if (!pairForce<Fx>(v, k, phys, last, f, ti, tj)) continue;
             const std::int32_t j = v.pairs[k].j;
+            if (!pairForce<Fx>(v, k, xi, v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj)) continue;
             intake.upTo(j);
             fi += f;
             v.force[j] -= f;
@@ -220,7 +222,8 @@ HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int
         const std::int32_t e = mine[n];
         CrossResult& r = out[e];
         const CrossHalo& h = halo[e];
-        r.touching = pairForce<Fx>(v, entryPair[e], h.pos, h.vel, h.angVel, phys, last, r.f, r.qi, r.qj);
+        r.touching = pairForce<Fx>(v, entryPair[e], v.pos[v.pairs[entryPair[e]].i], h.pos, h.vel, h.angVel, phys,
+                                   last, r.f, r.qi, r.qj);
         if ((n & 15) == 15) progress.done.store(generation << 32 | (e + 1), std::memory_order_release);
     }
     progress.done.store(generation << 32 | nEntries, std::memory_order_release);
@@ -293,7 +296,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
         if (c.deltaMax[k] > 0) continue;
         const Pair& pr = c.pairs[k];
         Vector3r rij;
-        if (!pairTouches(v, k, p.pos[pr.j], rij)) continue;
+        if (!pairTouches(v, k, p.pos[pr.i], p.pos[pr.j], rij)) continue;
         const Real delta = p.radius[pr.i] + p.radius[pr.j] - rij.norm();
         const Real deltaStar = pairDeltaStar_[k];
         if (adoptOverlaps && delta > 0) {

@@ -1,6 +1,7 @@
 #include "InteractionLoop.hpp"
 
 #include <algorithm>
+#include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -43,8 +44,8 @@ struct PairView {
     Real dt;
 };
 
-// r_ij = r_i - r_j of candidate pair k, j at xj (with its periodic image shift, if any); true if
-// touching.
+// r_ij = r_i - r_j of candidate pair k, i at xi and j at xj (with its periodic image shift, if
+// any); true if touching.
 HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj,
                                 Vector3r& rij) {
     const Pair& pr = v.pairs[k];
@@ -63,8 +64,8 @@ HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
     }
 }
 
-// Force on i and torques on i and j of candidate pair k, j at xj moving with vj, wj; its history
-// updated; false if it does not touch (or its centres coincide: no normal; unreachable after
+// Force on i and torques on i and j of candidate pair k, i at xi, j at xj moving with vj, wj (j's
+// from the particle arrays, or from the halo for a cross entry); its history updated; false if it does not touch (or its centres coincide: no normal; unreachable after
 // validation, which refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix,
 // copied only when the material pair differs from the previous pair's (`last`).
 template <class Fx>
@@ -106,13 +107,6 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& 
     return true;
 }
 
-template <class Fx>
-HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, HealPhys& phys, std::size_t& last, Vector3r& f,
-                              Vector3r& ti, Vector3r& tj) {
-    const std::int32_t j = v.pairs[k].j;
-    return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj);
-}
-
 PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vector<Real>& slope,
                   const std::vector<Vector3r>& shift, const std::vector<HealPhys>& unitPhys, std::size_t nMat) {
     Particles& p = s.particles;
@@ -123,24 +117,29 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
                     c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(), unitPhys.data(), nMat, s.dt};
 }
 
-// One thread: no cross entries to take in.
+// One thread: no cross entries; j's side goes straight to j.
+template <class Fx>
 struct NoIntake {
-    HEALDEM_INLINE void upTo(std::int32_t) {}
+    HEALDEM_INLINE void ready(std::int32_t) {}
+    HEALDEM_INLINE void addJ(const PairView& v, std::int32_t j, const Vector3r& f, const Vector3r& tj) {
+        v.force[j] -= f;
+        if (Fx::friction) v.torque[j] += tj;
+    }
 };
 
 // Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force and
 // torque stay in registers over its run (the same additions in the same order as adding to memory
 // each time), j's are added to memory. A cross pair (slot[k] >= 0) was computed already: its i
-// side comes from its record (its j side goes to j's owner). Before a particle's force is first
-// touched, `intake.upTo` adds the j sides of the cross entries it is j of (they come first in
-// pair order: their i belong to earlier threads).
+// side comes from its record (its j side goes to j's owner). With several threads the intake puts
+// the j sides of a particle's cross entries before any other contribution to it (they come first
+// in pair order: their i belong to earlier threads): `ready(i)` before i's run, `addJ` for j.
 template <class Fx, class Result, class Intake>
 HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
                              const Result* crossOut, Intake& intake, HealPhys& phys, std::size_t& last) {
-    Vector3r f, ti, tj;
+    Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();  // torques stay 0 without friction
     for (std::size_t k = k0; k < k1;) {
         const std::int32_t i = v.pairs[k].i;
-        intake.upTo(i);
+        intake.ready(i);
         Vector3r fi = v.force[i], qi = Fx::friction ? v.torque[i] : Vector3r::Zero();
         const Vector3r xi = v.pos[i];  // a local: the force stores below cannot touch it
         for (; k < k1 && v.pairs[k].i == i; ++k) {
@@ -153,13 +152,9 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
             }
             const std::int32_t j = v.pairs[k].j;
             if (!pairForce<Fx>(v, k, xi, v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj)) continue;
-            intake.upTo(j);
             fi += f;
-            v.force[j] -= f;
-            if (Fx::friction) {
-                qi += ti;
-                v.torque[j] += tj;
-            }
+            if (Fx::friction) qi += ti;
+            intake.addJ(v, j, f, tj);
         }
         v.force[i] = fi;
         if (Fx::friction) v.torque[i] = qi;
@@ -178,55 +173,99 @@ HEALDEM_INLINE void relax(int spins) {
 #endif
 }
 
+// Wait until `published` reaches `need` (seen: the last value read, kept to spare the other
+// core's cache line).
+HEALDEM_INLINE void await(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen) {
+    for (int spins = 0; seen < need; ++spins) {
+        seen = published.load(std::memory_order_acquire);
+        if (seen < need) relax(spins);
+    }
+}
+
 // Several threads: the j sides of this thread's cross entries [e, end) (sorted by j), added to
-// its particles' forces in entry order, each once its producer has published it.
+// its particles' forces in entry order as their producers publish them. A particle whose entries
+// are not all in yet cannot take other contributions: those are kept (Deferred, ordered by
+// particle, then by arrival) and added right after its entries, so that the block need not wait
+// for the producer (whose entries for the first particles of the block take it some µs).
 template <class Fx>
 struct CrossIntake {
     const std::int32_t* entryJ;
     const std::int32_t* owner;
-    const CrossResult* out;
+    const CrossSideJ* out;
     const CrossProgress* progress;
     Vector3r *force, *torque;
     std::size_t e, end;
     std::uint64_t generation;
     std::uint64_t* seen;
-    std::int32_t nextJ;
+    std::vector<Deferred>& later;  // a min-heap by (j, seq)
+    std::int32_t nextJ = -1;       // every particle below it has all its entries in
+    std::uint32_t seq = 0;
 
-    HEALDEM_INLINE void upTo(std::int32_t q) {
-        if (q >= nextJ) take(q);
+    // All of i's entries in, and what was kept for it (waits for the producer if need be).
+    HEALDEM_INLINE void ready(std::int32_t i) {
+        if (i >= nextJ) take(i, true);
     }
-    __attribute__((noinline)) void take(std::int32_t q) {
-        for (; e < end && entryJ[e] <= q; ++e) {
+    HEALDEM_INLINE void addJ(const PairView&, std::int32_t j, const Vector3r& f, const Vector3r& tj) {
+        if (j >= nextJ && !take(j, false)) {
+            later.push_back({j, seq++, f, tj});
+            std::push_heap(later.begin(), later.end(), std::greater<Deferred>());
+            return;
+        }
+        force[j] -= f;
+        if (Fx::friction) torque[j] += tj;
+    }
+    void finish() { take(std::numeric_limits<std::int32_t>::max(), true); }
+
+    // Take in the entries published so far (and, if `wait`, all up to particle q), then what was
+    // kept for the particles now complete; true if q is complete.
+    __attribute__((noinline)) bool take(std::int32_t q, bool wait) {
+        for (; e < end; ++e) {
             const std::int32_t u = owner[e];
             const std::uint64_t need = generation << 32 | (e + 1);
-            for (int spins = 0; seen[u] < need; ++spins) {
-                seen[u] = progress[u].done.load(std::memory_order_acquire);
-                if (seen[u] < need) relax(spins);
+            if (seen[u] < need) seen[u] = progress[u].done.load(std::memory_order_acquire);
+            if (seen[u] < need) {
+                if (!wait || entryJ[e] > q) break;
+                await(progress[u].done, need, seen[u]);
             }
-            const CrossResult& r = out[e];
-            if (!r.touching) continue;
-            force[entryJ[e]] -= r.f;
-            if (Fx::friction) torque[entryJ[e]] += r.qj;
+            force[entryJ[e]] -= out[e].f;
+            if (Fx::friction) torque[entryJ[e]] -= out[e].minusQj;
         }
         nextJ = e < end ? entryJ[e] : std::numeric_limits<std::int32_t>::max();
+        while (!later.empty() && later.front().j < nextJ) {
+            const Deferred& d = later.front();
+            force[d.j] -= d.f;
+            if (Fx::friction) torque[d.j] += d.tj;
+            std::pop_heap(later.begin(), later.end(), std::greater<Deferred>());
+            later.pop_back();
+        }
+        return q < nextJ;
     }
 };
 
-// Several threads: compute this thread's cross entries (ascending), j's data from the halo, and
-// publish them every 16 entries and at the end.
+// Several threads: compute this thread's cross entries (ascending), j's data from the halo as
+// soon as j's owner has packed it, and publish them every 64 entries (each publication moves a
+// cache line to the other core) and at the end.
 template <class Fx>
 HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int32_t>& mine, const std::int32_t* entryPair,
-                                   const CrossHalo* halo, CrossResult* out, CrossProgress& progress,
-                                   std::uint64_t generation, std::size_t nEntries, HealPhys& phys, std::size_t& last) {
+                                   const std::int32_t* entryJOwner, const std::int32_t* entryHalo,
+                                   const CrossHalo* halo, CrossSideI* outI,
+                                   CrossSideJ* outJ, CrossProgress* progress, int t, std::uint64_t generation,
+                                   std::size_t nEntries, std::uint64_t* seenPacked, HealPhys& phys, std::size_t& last) {
     for (std::size_t n = 0; n < mine.size(); ++n) {
         const std::int32_t e = mine[n];
-        CrossResult& r = out[e];
-        const CrossHalo& h = halo[e];
+        const std::int32_t u = entryJOwner[e];
+        const std::int32_t slot = entryHalo[e];
+        await(progress[u].packed, generation << 32 | (slot + 1), seenPacked[u]);
+        CrossSideI& r = outI[e];
+        Vector3r qj;
+        const CrossHalo& h = halo[slot];
         r.touching = pairForce<Fx>(v, entryPair[e], v.pos[v.pairs[entryPair[e]].i], h.pos, h.vel, h.angVel, phys,
-                                   last, r.f, r.qi, r.qj);
-        if ((n & 15) == 15) progress.done.store(generation << 32 | (e + 1), std::memory_order_release);
+                                   last, r.f, r.qi, qj);
+        outJ[e].f = r.touching ? r.f : Vector3r::Zero();
+        if (Fx::friction) outJ[e].minusQj = r.touching ? Vector3r(-qj) : Vector3r::Zero();
+        if ((n & 63) == 63) progress[t].done.store(generation << 32 | (e + 1), std::memory_order_release);
     }
-    progress.done.store(generation << 32 | nEntries, std::memory_order_release);
+    progress[t].done.store(generation << 32 | nEntries, std::memory_order_release);
 }
 
 }  // namespace
@@ -331,24 +370,41 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
 
 void InteractionLoop::planBlocks(Scene& scene) {
     // Thread t owns particles [share[t], share[t+1]) and computes the pairs whose i it owns: a
-    // contiguous range of the pair list (sorted by i), of equal length for every thread. A pair
-    // whose j a later thread owns is a cross entry (see the header).
+    // contiguous range of the pair list (sorted by i); a pair whose j a later thread owns is a cross
+    // entry (see the header), whose j side its j's owner takes in. The shares balance the work:
+    // each particle weighs the pairs it is i of, plus kIntakeWeight per cross entry it is j of
+    // (packing the halo and taking the entry in cost about that much here, measured), the cross
+    // entries being those of a first split by pairs alone.
+    constexpr double kIntakeWeight = 2.0;
     const int team = scene.team();
     const ContactStore& c = scene.contacts;
     const std::size_t n = scene.particles.size(), nPairs = c.size();
     std::vector<std::size_t>& share = scene.share;
-    share.assign(team + 1, n);
+    std::vector<double> weight(n, nPairs == 0 ? 1.0 : 0.0);
+    for (const Pair& pr : c.pairs) weight[pr.i] += 1;
+    std::vector<std::int32_t> ownerOf(n);
+    auto split = [&] {
+        double total = 0;
+        for (double w : weight) total += w;
+        share.assign(team + 1, n);
+        share[0] = 0;
+        double sum = 0;
+        std::size_t q = 0;
+        for (int t = 1; t < team; ++t) {
+            for (; q < n && sum < total * t / team; ++q) sum += weight[q];
+            share[t] = q;
+        }
+        for (int t = 0; t < team; ++t) std::fill(ownerOf.begin() + share[t], ownerOf.begin() + share[t + 1], t);
+    };
+    split();
+    for (const Pair& pr : c.pairs)
+        if (ownerOf[pr.i] != ownerOf[pr.j]) weight[pr.j] += kIntakeWeight;
+    split();
     blockPair_.assign(team + 1, nPairs);
-    share[0] = 0;
-    blockPair_[0] = 0;
-    for (int t = 1; t < team; ++t) {
-        const std::size_t target = nPairs * t / team;
-        share[t] = nPairs == 0 ? n * t / team : std::max(share[t - 1], target < nPairs ? std::size_t(c.pairs[target].i) : n);
+    for (int t = 0; t < team; ++t) {
         const Pair key{static_cast<std::int32_t>(share[t]), -1, {0, 0, 0}};
         blockPair_[t] = std::lower_bound(c.pairs.begin(), c.pairs.end(), key) - c.pairs.begin();
     }
-    std::vector<std::int32_t> ownerOf(n);
-    for (int t = 0; t < team; ++t) std::fill(ownerOf.begin() + share[t], ownerOf.begin() + share[t + 1], t);
     struct Entry {
         std::int32_t j, i, k;
         bool operator<(const Entry& o) const { return j < o.j || (j == o.j && i < o.i); }
@@ -363,22 +419,36 @@ void InteractionLoop::planBlocks(Scene& scene) {
     entryPair_.resize(nEntries);
     entryJ_.resize(nEntries);
     entryOwner_.resize(nEntries);
+    entryJOwner_.resize(nEntries);
     produce_.assign(team, {});
     for (std::size_t e = 0; e < nEntries; ++e) {
         entryPair_[e] = entries[e].k;
         entryJ_[e] = entries[e].j;
         entryOwner_[e] = ownerOf[entries[e].i];
+        entryJOwner_[e] = ownerOf[entries[e].j];
         crossSlot_[entries[e].k] = static_cast<std::int32_t>(e);
         produce_[entryOwner_[e]].push_back(static_cast<std::int32_t>(e));
     }
+    // One halo slot per distinct j (the entries are sorted by j), in order, so each thread's
+    // slots are contiguous like its entries.
+    entryHalo_.resize(nEntries);
+    haloJ_.clear();
+    for (std::size_t e = 0; e < nEntries; ++e) {
+        if (haloJ_.empty() || haloJ_.back() != entryJ_[e]) haloJ_.push_back(entryJ_[e]);
+        entryHalo_[e] = static_cast<std::int32_t>(haloJ_.size()) - 1;
+    }
+    haloFirst_.resize(team + 1);
+    for (int t = 0; t <= team; ++t)
+        haloFirst_[t] = std::lower_bound(haloJ_.begin(), haloJ_.end(), static_cast<std::int32_t>(share[t])) - haloJ_.begin();
     entryFirst_.resize(team + 1);
     for (int t = 0; t <= team; ++t)
         entryFirst_[t] = std::lower_bound(entryJ_.begin(), entryJ_.end(), static_cast<std::int32_t>(share[t])) - entryJ_.begin();
-    crossOut_.resize(nEntries);
-    halo_.resize(nEntries);
+    crossI_.resize(nEntries);
+    crossJ_.resize(nEntries);
+    halo_.resize(haloJ_.size());
     // Fresh progress and generations together, so that no earlier step's progress looks current.
     progress_ = std::make_unique<CrossProgress[]>(team);
-    lanes_.assign(team, Lane{0, std::vector<std::uint64_t>(team, 0)});
+    lanes_.assign(team, Lane{0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
     planVersion_ = c.version;
     planTeam_ = team;
 }
@@ -399,8 +469,8 @@ void InteractionLoop::step(Scene& s) {
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
     if (team == 1) {
-        NoIntake none;
-        blockSum<Fx, CrossResult>(v, 0, c.size(), nullptr, nullptr, none, phys, last);
+        NoIntake<Fx> none;
+        blockSum<Fx, CrossSideI>(v, 0, c.size(), nullptr, nullptr, none, phys, last);
         wallForces<Fx>(s);
         sumWallLoads(s);
         return;
@@ -408,25 +478,29 @@ void InteractionLoop::step(Scene& s) {
     const int t = s.rank();
     Lane& lane = lanes_[t];
     ++lane.generation;
-    // 1. The halo: this thread's particles as the j of cross entries, for their producers.
+    // 1. The halo: this thread's particles that are the j of cross entries, one slot each, in
+    //    order, for their producers, which start on a slot as soon as it is published (no barrier).
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
-    for (std::size_t e = entryFirst_[t]; e < entryFirst_[t + 1]; ++e) {
-        const std::int32_t j = entryJ_[e];
-        halo_[e].pos = p.pos[j];
-        if (velocity) halo_[e].vel = p.vel[j];
-        if (Fx::friction) halo_[e].angVel = p.angVel[j];
+    std::atomic<std::uint64_t>& packed = progress_[t].packed;
+    for (std::size_t q = haloFirst_[t], end = haloFirst_[t + 1]; q < end; ++q) {
+        const std::int32_t j = haloJ_[q];
+        CrossHalo& h = halo_[q];
+        h.pos = p.pos[j];
+        if (velocity) h.vel = p.vel[j];
+        if (Fx::friction) h.angVel = p.angVel[j];
+        if ((q & 15) == 15) packed.store(lane.generation << 32 | (q + 1), std::memory_order_release);
     }
-    s.barrier();
+    packed.store(lane.generation << 32 | haloJ_.size(), std::memory_order_release);
     // 2. This thread's cross entries, published as they are done.
-    produceEntries<Fx>(v, produce_[t], entryPair_.data(), halo_.data(), crossOut_.data(), progress_[t],
-                       lane.generation, entryPair_.size(), phys, last);
+    produceEntries<Fx>(v, produce_[t], entryPair_.data(), entryJOwner_.data(), entryHalo_.data(), halo_.data(), crossI_.data(),
+                       crossJ_.data(), progress_.get(), t, lane.generation, entryPair_.size(), lane.seenPacked.data(),
+                       phys, last);
     // 3. Its block, taking in the j sides of the entries of its particles on the way.
-    CrossIntake<Fx> intake{entryJ_.data(), entryOwner_.data(), crossOut_.data(), progress_.get(),
+    CrossIntake<Fx> intake{entryJ_.data(), entryOwner_.data(), crossJ_.data(), progress_.get(),
                            p.force.data(),  p.torque.data(),   entryFirst_[t],   entryFirst_[t + 1],
-                           lane.generation, lane.seen.data(),  -1};
-    intake.upTo(-1);  // sets nextJ
-    blockSum<Fx>(v, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossOut_.data(), intake, phys, last);
-    intake.upTo(std::numeric_limits<std::int32_t>::max());
+                           lane.generation, lane.seen.data(),  lane.later};
+    blockSum<Fx>(v, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossI_.data(), intake, phys, last);
+    intake.finish();
     wallForces<Fx>(s);
     if (s.walls.empty()) {
         if (t == 0) sumWallLoads(s);  // only the box edges: nothing to wait for

@@ -22,16 +22,32 @@
 
 namespace healdem {
 
-// What a cross pair hands over: computed by i's owner, its j side added by j's owner.
-struct CrossResult {
-    Vector3r f, qi, qj;  // force on i, torques on i and j
+// What a cross pair leaves: computed by i's owner, which keeps i's side and hands j's side to j's
+// owner. j's side is added as force[j] -= f, torque[j] -= minusQj: subtracting +0 changes no
+// number (not even -0), so a pair that does not touch hands over zeros and needs no flag, and
+// x - (-q) is exactly x + q, the one-thread addition.
+struct CrossSideI {
+    Vector3r f, qi;  // force and torque on i
     bool touching;
+};
+struct CrossSideJ {
+    Vector3r f, minusQj;  // force on i (j gets -f) and minus the torque on j; zeros if not touching
 };
 struct CrossHalo {
     Vector3r pos, vel, angVel;  // j's, packed by j's owner for i's owner
 };
+// A j side that had to wait for j's cross entries (see CrossIntake in InteractionLoop.cpp).
+struct Deferred {
+    std::int32_t j;
+    std::uint32_t seq;
+    Vector3r f, tj;
+    bool operator>(const Deferred& o) const { return j > o.j || (j == o.j && seq > o.seq); }
+};
+
+// What a thread has published this step, each as generation << 32 | bound: of the cross entries
+// it computes, those below `done` are done; of the halo slots it packs, those below `packed`.
 struct alignas(64) CrossProgress {
-    std::atomic<std::uint64_t> done{0};  // generation << 32 | bound: the producer's entries below it are done
+    std::atomic<std::uint64_t> done{0}, packed{0};
 };
 
 class InteractionLoop : public Engine {
@@ -77,7 +93,9 @@ private:
     // by (j, i), the order in which j's owner adds their j sides.
     struct alignas(64) Lane {
         std::uint64_t generation = 0;      // steps run by this thread (the same on all threads)
-        std::vector<std::uint64_t> seen;   // the last progress read from each producer
+        std::vector<std::uint64_t> seen;   // the last `done` read from each thread
+        std::vector<std::uint64_t> seenPacked;  // the last `packed` read from each thread
+        std::vector<Deferred> later;             // j sides kept until j's entries are in
     };
     void planBlocks(Scene& scene);
     int planTeam_ = 0;
@@ -87,10 +105,15 @@ private:
     std::vector<std::int32_t> entryPair_;    // per entry: its pair
     std::vector<std::int32_t> entryJ_;       // per entry: its j
     std::vector<std::int32_t> entryOwner_;   // per entry: the thread that computes it (owner of i)
+    std::vector<std::int32_t> entryJOwner_;  // per entry: the thread that packs its halo and adds its j side
+    std::vector<std::int32_t> entryHalo_;    // per entry: its slot in the halo (one per distinct j)
+    std::vector<std::int32_t> haloJ_;        // per halo slot: its particle
+    std::vector<std::size_t> haloFirst_;     // per thread: the halo slots it packs [first[t], first[t+1])
     std::vector<std::size_t> entryFirst_;    // per thread: its entries as j's owner [first[t], first[t+1])
     std::vector<std::vector<std::int32_t>> produce_;  // per thread: the entries it computes, ascending
-    std::vector<CrossResult> crossOut_;      // per entry
-    std::vector<CrossHalo> halo_;            // per entry
+    std::vector<CrossSideI> crossI_;         // per entry: i's side, for i's owner
+    std::vector<CrossSideJ> crossJ_;         // per entry: j's side, for j's owner
+    std::vector<CrossHalo> halo_;            // per halo slot
     std::unique_ptr<CrossProgress[]> progress_;  // per thread
     std::vector<Lane> lanes_;                // per thread
     std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact

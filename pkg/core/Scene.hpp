@@ -87,9 +87,8 @@ public:
     Range owned() const;
     void barrier() const;
     bool serial(const std::function<void()>& fn);
-    bool halted() const { return halted_; }
     // Thread t owns particles [share[t], share[t+1]); set when a run starts (equal shares) and by
-    // the InteractionLoop in a serial part (balanced by pairs).
+    // the InteractionLoop in a serial part (balanced by its work).
     std::vector<std::size_t> share;
 
 private:

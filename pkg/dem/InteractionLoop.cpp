@@ -1,11 +1,14 @@
 #include "InteractionLoop.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <thread>
+
+#include <omp.h>
 
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
@@ -14,6 +17,9 @@
 namespace healdem {
 
 namespace {
+
+// Several threads: how often the shares are checked against the threads' measured speeds [steps].
+constexpr std::uint64_t kRebalanceEvery = 256;
 
 // The contact history of pair/wall slot k as the law sees it.
 HEALDEM_INLINE HealHistory loadHistory(const std::vector<Real>& dm, const std::vector<Vector3r>& xi, std::size_t k,
@@ -65,8 +71,9 @@ HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
 }
 
 // Force on i and torques on i and j of candidate pair k, i at xi, j at xj moving with vj, wj (j's
-// from the particle arrays, or from the halo for a cross entry); its history updated; false if it does not touch (or its centres coincide: no normal; unreachable after
-// validation, which refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix,
+// from the particle arrays, or from the halo for a cross entry); its history updated; false if
+// it does not touch (or its centres coincide: no normal; unreachable after validation, which
+// refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix,
 // copied only when the material pair differs from the previous pair's (`last`).
 template <class Fx>
 HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj,
@@ -174,12 +181,18 @@ HEALDEM_INLINE void relax(int spins) {
 }
 
 // Wait until `published` reaches `need` (seen: the last value read, kept to spare the other
-// core's cache line).
-HEALDEM_INLINE void await(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen) {
+// core's cache line); the time spent waiting is added to `waited` [s].
+HEALDEM_INLINE void await(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen,
+                          double& waited) {
+    if (seen >= need) return;
+    seen = published.load(std::memory_order_acquire);
+    if (seen >= need) return;
+    const double t0 = omp_get_wtime();
     for (int spins = 0; seen < need; ++spins) {
+        relax(spins);
         seen = published.load(std::memory_order_acquire);
-        if (seen < need) relax(spins);
     }
+    waited += omp_get_wtime() - t0;
 }
 
 // Several threads: the j sides of this thread's cross entries [e, end) (sorted by j), added to
@@ -198,6 +211,7 @@ struct CrossIntake {
     std::uint64_t generation;
     std::uint64_t* seen;
     std::vector<Deferred>& later;  // a min-heap by (j, seq)
+    double& waited;
     std::int32_t nextJ = -1;       // every particle below it has all its entries in
     std::uint32_t seq = 0;
 
@@ -225,7 +239,7 @@ struct CrossIntake {
             if (seen[u] < need) seen[u] = progress[u].done.load(std::memory_order_acquire);
             if (seen[u] < need) {
                 if (!wait || entryJ[e] > q) break;
-                await(progress[u].done, need, seen[u]);
+                await(progress[u].done, need, seen[u], waited);
             }
             force[entryJ[e]] -= out[e].f;
             if (Fx::friction) torque[entryJ[e]] -= out[e].minusQj;
@@ -246,16 +260,17 @@ struct CrossIntake {
 // soon as j's owner has packed it, and publish them every 64 entries (each publication moves a
 // cache line to the other core) and at the end.
 template <class Fx>
-HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int32_t>& mine, const std::int32_t* entryPair,
-                                   const std::int32_t* entryJOwner, const std::int32_t* entryHalo,
-                                   const CrossHalo* halo, CrossSideI* outI,
+HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int32_t>& mine,
+                                   const std::int32_t* entryPair, const std::int32_t* entryJOwner,
+                                   const std::int32_t* entryHalo, const CrossHalo* halo, CrossSideI* outI,
                                    CrossSideJ* outJ, CrossProgress* progress, int t, std::uint64_t generation,
-                                   std::size_t nEntries, std::uint64_t* seenPacked, HealPhys& phys, std::size_t& last) {
+                                   std::size_t nEntries, std::uint64_t* seenPacked, double& waited,
+                                   HealPhys& phys, std::size_t& last) {
     for (std::size_t n = 0; n < mine.size(); ++n) {
         const std::int32_t e = mine[n];
         const std::int32_t u = entryJOwner[e];
         const std::int32_t slot = entryHalo[e];
-        await(progress[u].packed, generation << 32 | (slot + 1), seenPacked[u]);
+        await(progress[u].packed, generation << 32 | (slot + 1), seenPacked[u], waited);
         CrossSideI& r = outI[e];
         Vector3r qj;
         const CrossHalo& h = halo[slot];
@@ -374,9 +389,11 @@ void InteractionLoop::planBlocks(Scene& scene) {
     // entry (see the header), whose j side its j's owner takes in. The shares balance the work:
     // each particle weighs the pairs it is i of, plus kIntakeWeight per cross entry it is j of
     // (packing the halo and taking the entry in cost about that much here, measured), the cross
-    // entries being those of a first split by pairs alone.
+    // entries being those of a first split by pairs alone; thread t gets the fraction_[t] of the
+    // total weight (equal at first, then after the threads' measured speeds: rebalance).
     constexpr double kIntakeWeight = 2.0;
     const int team = scene.team();
+    if (fraction_.size() != static_cast<std::size_t>(team)) fraction_.assign(team, 1.0 / team);
     const ContactStore& c = scene.contacts;
     const std::size_t n = scene.particles.size(), nPairs = c.size();
     std::vector<std::size_t>& share = scene.share;
@@ -388,10 +405,11 @@ void InteractionLoop::planBlocks(Scene& scene) {
         for (double w : weight) total += w;
         share.assign(team + 1, n);
         share[0] = 0;
-        double sum = 0;
+        double sum = 0, target = 0;
         std::size_t q = 0;
         for (int t = 1; t < team; ++t) {
-            for (; q < n && sum < total * t / team; ++q) sum += weight[q];
+            target += fraction_[t - 1] * total;
+            for (; q < n && sum < target; ++q) sum += weight[q];
             share[t] = q;
         }
         for (int t = 0; t < team; ++t) std::fill(ownerOf.begin() + share[t], ownerOf.begin() + share[t + 1], t);
@@ -400,6 +418,9 @@ void InteractionLoop::planBlocks(Scene& scene) {
     for (const Pair& pr : c.pairs)
         if (ownerOf[pr.i] != ownerOf[pr.j]) weight[pr.j] += kIntakeWeight;
     split();
+    planWork_.assign(team, 0);
+    for (int t = 0; t < team; ++t)
+        for (std::size_t q = share[t]; q < share[t + 1]; ++q) planWork_[t] += weight[q];
     blockPair_.assign(team + 1, nPairs);
     for (int t = 0; t < team; ++t) {
         const Pair key{static_cast<std::int32_t>(share[t]), -1, {0, 0, 0}};
@@ -439,18 +460,44 @@ void InteractionLoop::planBlocks(Scene& scene) {
     }
     haloFirst_.resize(team + 1);
     for (int t = 0; t <= team; ++t)
-        haloFirst_[t] = std::lower_bound(haloJ_.begin(), haloJ_.end(), static_cast<std::int32_t>(share[t])) - haloJ_.begin();
+        haloFirst_[t] =
+            std::lower_bound(haloJ_.begin(), haloJ_.end(), static_cast<std::int32_t>(share[t])) - haloJ_.begin();
     entryFirst_.resize(team + 1);
     for (int t = 0; t <= team; ++t)
-        entryFirst_[t] = std::lower_bound(entryJ_.begin(), entryJ_.end(), static_cast<std::int32_t>(share[t])) - entryJ_.begin();
+        entryFirst_[t] =
+            std::lower_bound(entryJ_.begin(), entryJ_.end(), static_cast<std::int32_t>(share[t])) - entryJ_.begin();
     crossI_.resize(nEntries);
     crossJ_.resize(nEntries);
     halo_.resize(haloJ_.size());
     // Fresh progress and generations together, so that no earlier step's progress looks current.
     progress_ = std::make_unique<CrossProgress[]>(team);
-    lanes_.assign(team, Lane{0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
+    lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
     planVersion_ = c.version;
     planTeam_ = team;
+}
+
+void InteractionLoop::rebalance(Scene& scene) {
+    // Each thread's speed (its planned work over the time it was busy, waits excluded), and the
+    // work shares that would make them finish together; moved halfway there, and planned again
+    // if that changes a share by more than 0.5 % (the VM's cores do not run at one speed).
+    const int team = scene.team();
+    std::vector<double> speed(team);
+    double total = 0;
+    for (int t = 0; t < team; ++t) {
+        speed[t] = planWork_[t] / std::max(lanes_[t].busy - lanes_[t].waited, 1e-9);
+        total += speed[t];
+    }
+    double change = 0;
+    for (int t = 0; t < team; ++t) {
+        const double f = 0.5 * fraction_[t] + 0.5 * speed[t] / total;
+        change = std::max(change, std::abs(f - fraction_[t]));
+        fraction_[t] = f;
+    }
+    if (change > 0.005) {
+        planBlocks(scene);
+    } else {
+        for (Lane& l : lanes_) l.busy = l.waited = 0;
+    }
 }
 
 template <class Fx>
@@ -476,6 +523,8 @@ void InteractionLoop::step(Scene& s) {
         return;
     }
     const int t = s.rank();
+    if (lanes_[t].generation % kRebalanceEvery == kRebalanceEvery - 1 && !s.serial([&] { rebalance(s); })) return;
+    const double started = omp_get_wtime();
     Lane& lane = lanes_[t];
     ++lane.generation;
     // 1. The halo: this thread's particles that are the j of cross entries, one slot each, in
@@ -492,16 +541,17 @@ void InteractionLoop::step(Scene& s) {
     }
     packed.store(lane.generation << 32 | haloJ_.size(), std::memory_order_release);
     // 2. This thread's cross entries, published as they are done.
-    produceEntries<Fx>(v, produce_[t], entryPair_.data(), entryJOwner_.data(), entryHalo_.data(), halo_.data(), crossI_.data(),
-                       crossJ_.data(), progress_.get(), t, lane.generation, entryPair_.size(), lane.seenPacked.data(),
-                       phys, last);
+    produceEntries<Fx>(v, produce_[t], entryPair_.data(), entryJOwner_.data(), entryHalo_.data(), halo_.data(),
+                       crossI_.data(), crossJ_.data(), progress_.get(), t, lane.generation, entryPair_.size(),
+                       lane.seenPacked.data(), lane.waited, phys, last);
     // 3. Its block, taking in the j sides of the entries of its particles on the way.
     CrossIntake<Fx> intake{entryJ_.data(), entryOwner_.data(), crossJ_.data(), progress_.get(),
                            p.force.data(),  p.torque.data(),   entryFirst_[t],   entryFirst_[t + 1],
-                           lane.generation, lane.seen.data(),  lane.later};
+                           lane.generation, lane.seen.data(),  lane.later,         lane.waited};
     blockSum<Fx>(v, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossI_.data(), intake, phys, last);
     intake.finish();
     wallForces<Fx>(s);
+    lane.busy += omp_get_wtime() - started;
     if (s.walls.empty()) {
         if (t == 0) sumWallLoads(s);  // only the box edges: nothing to wait for
     } else {
@@ -533,7 +583,8 @@ void InteractionLoop::wallForces(Scene& s) {
             }
             ScGeom g{};
             Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, p.pos[i], p.radius[i], p.vel[i], p.angVel[i], g);
-            const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
+            const HealPhys phys =
+                scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
             HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
             LudingForce lf;
             Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, Fx::adhesion ? wall.kc : Real(0), s.dt, h, lf);

@@ -93,13 +93,17 @@ private:
     // by (j, i), the order in which j's owner adds their j sides.
     struct alignas(64) Lane {
         std::uint64_t generation = 0;      // steps run by this thread (the same on all threads)
+        double busy = 0, waited = 0;       // seconds in this loop, and of them waiting, since the plan
         std::vector<std::uint64_t> seen;   // the last `done` read from each thread
         std::vector<std::uint64_t> seenPacked;  // the last `packed` read from each thread
         std::vector<Deferred> later;             // j sides kept until j's entries are in
     };
     void planBlocks(Scene& scene);
+    void rebalance(Scene& scene);
     int planTeam_ = 0;
     std::uint64_t planVersion_ = ~std::uint64_t(0);
+    std::vector<double> fraction_;           // per thread: its target share of the work
+    std::vector<double> planWork_;           // per thread: the work (pair weights) it has in the plan
     std::vector<std::size_t> blockPair_;     // first pair of each thread's block (+ end)
     std::vector<std::int32_t> crossSlot_;    // per pair: its cross entry, or -1
     std::vector<std::int32_t> entryPair_;    // per entry: its pair

@@ -82,7 +82,7 @@ def worker(cfg):
         "engine": "healdem", "effects": s.engines[2].kernel, "n_particles": s.n, "n_contacts": int(s.n_contacts),
         "pairs": len(s.contact_pairs), "threads": s.threads, "ms_per_step": times, "ms_per_step_median": ms,
         "ns_per_contact_step": ms * 1e6 / s.n_contacts, "ns_per_particle_step": ms * 1e6 / s.n,
-        "rebuilds_while_timed": collider.rebuilds - rebuilds0,
+        "steps": cfg["steps"], "rebuilds_while_timed": collider.rebuilds - rebuilds0,
         "peak_bytes_per_particle": (peak_kib - base_rss) * 1024 / s.n,
     }
 
@@ -144,12 +144,19 @@ def main():
           f"dt = {args.dt}, {args.steps} timed steps x {args.reps} after {args.warmup} warm-up, {args.rounds} rounds")
     # The engines take turns, round after round, so that a slow spell of this shared VM hits
     # all of them; each configuration reports the median over rounds of its median rep.
+    # The effect sets and the N scaling take their turns in every round as well.
+    tiles = (1, 2) if args.quick else (1, 2, 4)
     runs = {key: [] for key in ("yade1", "yade2", "healdem1", "healdem2", "lammps1", "lammps2")}
+    runs |= {f"effects:{name}": [] for name in EFFECT_SETS} | {f"tile:{tile}": [] for tile in tiles}
     for _ in range(args.rounds):
         for threads in (1, 2):
             runs[f"yade{threads}"].append(run_yade(args, threads))
             runs[f"healdem{threads}"].append(run_worker(cfg(threads=threads)))
             runs[f"lammps{threads}"].append(run_lammps(args, threads))
+        for name, material in EFFECT_SETS.items():
+            runs[f"effects:{name}"].append(run_worker(cfg(material)))
+        for tile in tiles:
+            runs[f"tile:{tile}"].append(run_worker(cfg(tile=tile, steps=max(200, args.steps // tile**3))))
 
     def pick(key):
         got = [r for r in runs[key] if r]
@@ -176,17 +183,15 @@ def main():
             print(f"LAMMPS gran/hooke/history, {ranks} rank(s): {lmp['ms_per_step_median']:.4f} ms/step "
                   f"({lmp['ns_per_contact_step']:.1f} ns/contact-step; rounds {fmt(lmp['rounds'])}); "
                   f"healdem ({ranks} thread(s)) / LAMMPS time ratio {h['ms_per_step_median'] / lmp['ms_per_step_median']:.3f}")
-    for name, material in EFFECT_SETS.items():
-        r = run_worker(cfg(material))
-        results["effects"][name] = r
+    for name in EFFECT_SETS:
+        r = results["effects"][name] = pick(f"effects:{name}")
         print(f"effects '{name}' ({r['effects']}): {r['ms_per_step_median']:.4f} ms/step, "
-              f"{r['ns_per_contact_step']:.1f} ns/contact-step")
-    for tile in ((1, 2) if args.quick else (1, 2, 4)):
-        steps = max(200, args.steps // tile**3)
-        r = run_worker(cfg(tile=tile, steps=steps))
-        results["scaling"][tile] = r
+              f"{r['ns_per_contact_step']:.1f} ns/contact-step; rounds {fmt(r['rounds'])}")
+    for tile in tiles:
+        r = results["scaling"][tile] = pick(f"tile:{tile}")
         print(f"N = {r['n_particles']}: {r['ns_per_particle_step']:.1f} ns/particle-step, "
-              f"peak {r['peak_bytes_per_particle']:.0f} bytes/particle ({steps} steps)")
+              f"peak {r['peak_bytes_per_particle']:.0f} bytes/particle ({r['steps']} steps; rounds "
+              f"{fmt(r['rounds'])} ms/step)")
     if args.out:
         args.out.write_text(json.dumps(results, indent=1) + "\n")
     y1 = results["yade"][1]

@@ -5,7 +5,7 @@
 //
 // Determinism: pair forces are summed per particle in increasing pair index, whatever the thread
 // count, and wall loads in particle order. One thread scatters in pair order. With several,
-// thread t owns the particles [share[t], share[t+1]) (Scene::share, balanced by pairs) and
+// thread t owns the particles [share[t], share[t+1]) (Scene::share, balanced by work) and
 // computes the pairs whose i it owns; a pair whose j belongs to a later thread (a cross pair)
 // is computed first, in the order j's owner needs it, from j's data packed by j's owner (a
 // halo), and its j side handed over through a record, published as it goes. Each thread thus

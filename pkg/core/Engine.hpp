@@ -22,8 +22,9 @@ public:
     // Threads: with several, Scene::run keeps one parallel region for the whole run. A shared
     // engine's action is called on every thread and works on the particles that thread owns
     // (Scene::owned), synchronising with Scene::barrier / Scene::serial; it must not throw (its
-    // checks belong in start(), its failures in a Scene::serial part). Any other engine runs on
-    // one thread between barriers.
+    // checks belong in start(), its failures in a Scene::serial part), and it must not read
+    // scene.time, scene.step or the walls' loads (updated on thread 0 without a barrier). Any
+    // other engine runs on one thread between barriers.
     virtual bool shared() const { return false; }
     // Parameters and state, for state files (pkg/core/StateFile.hpp).
     virtual void save(StateWriter&) const {}

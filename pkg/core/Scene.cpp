@@ -2,6 +2,7 @@
 
 #include <omp.h>
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -175,6 +176,9 @@ void Scene::checkEngineOrder() const {
     };
     const long reset = where("ForceResetter"), collider = where("Collider"), loop = where("InteractionLoop"),
                newton = where("NewtonIntegrator");
+    // Each InteractionLoop plans the threads' shares of the particles: two would disagree.
+    if (std::count_if(engines.begin(), engines.end(), [](const auto& e) { return e->name() == "InteractionLoop"; }) > 1)
+        throw std::invalid_argument("engines: more than one InteractionLoop (one loop holds all the functors)");
     auto order = [&](long a, long b, const std::string& first, const std::string& second) {
         if (a >= 0 && b >= 0 && a > b)
             throw std::invalid_argument("engine order: " + first + " must come before " + second);
@@ -189,7 +193,13 @@ void Scene::checkEngineOrder() const {
 void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) {
     if (steps < 0) invalid("steps", static_cast<Real>(steps), ">= 0");
     if (checkEvery < 1) invalid("check_every", static_cast<Real>(checkEvery), ">= 1");
+    if (running_) throw std::logic_error("Scene.run called while the scene is running (from its until callback?)");
     start();
+    running_ = true;
+    struct Done {
+        bool& running;
+        ~Done() { running = false; }
+    } done{running_};
     const std::size_t n = particles.size();
     if (share.size() != static_cast<std::size_t>(threads) + 1 || share.back() != n) {
         share.resize(threads + 1);

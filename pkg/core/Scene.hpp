@@ -97,6 +97,7 @@ private:
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
     std::string lastEffectsLine_;
     int team_ = 1;
+    bool running_ = false;
     bool halted_ = false;
     std::exception_ptr error_;
 };

@@ -20,6 +20,7 @@ namespace {
 
 // Several threads: how often the shares are checked against the threads' measured speeds [steps].
 constexpr std::uint64_t kRebalanceEvery = 256;
+constexpr std::uint64_t kLastGeneration = (std::uint64_t(1) << 32) - 1;
 
 // The contact history of pair/wall slot k as the law sees it.
 HEALDEM_INLINE HealHistory loadHistory(const std::vector<Real>& dm, const std::vector<Vector3r>& xi, std::size_t k,
@@ -487,11 +488,15 @@ void InteractionLoop::rebalance(Scene& scene) {
         speed[t] = planWork_[t] / std::max(lanes_[t].busy - lanes_[t].waited, 1e-9);
         total += speed[t];
     }
+    // A floor of a tenth of an equal share, so that a thread left without work (speed 0) gets
+    // some again.
+    std::vector<double> f(team);
+    double sum = 0;
+    for (int t = 0; t < team; ++t) sum += f[t] = std::max(0.5 * fraction_[t] + 0.5 * speed[t] / total, 0.1 / team);
     double change = 0;
     for (int t = 0; t < team; ++t) {
-        const double f = 0.5 * fraction_[t] + 0.5 * speed[t] / total;
-        change = std::max(change, std::abs(f - fraction_[t]));
-        fraction_[t] = f;
+        change = std::max(change, std::abs(f[t] / sum - fraction_[t]));
+        fraction_[t] = f[t] / sum;
     }
     if (change > 0.005) {
         planBlocks(scene);
@@ -505,7 +510,9 @@ void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
     const int team = s.team();
-    if (pairVersion_ != c.version || (team > 1 && (planVersion_ != c.version || planTeam_ != team))) {
+    // Also plan afresh before the generations reach 2^32 (the progress counters hold them in 32 bits).
+    if (pairVersion_ != c.version ||
+        (team > 1 && (planVersion_ != c.version || planTeam_ != team || lanes_[s.rank()].generation >= kLastGeneration))) {
         const bool ok = s.serial([&] {
             if (pairVersion_ != c.version) refreshPairConstants(s);
             if (team > 1) planBlocks(s);

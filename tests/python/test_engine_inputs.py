@@ -25,6 +25,24 @@ def test_empty_scene_is_refused():
         s.run(1)
 
 
+def test_two_interaction_loops_are_refused():
+    s = two_spheres(0.0101)
+    s.engines = s.engines[:3] + [healdem.InteractionLoop()] + s.engines[3:]
+    with pytest.raises(ValueError, match="more than one InteractionLoop"):
+        s.run(1)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_running_from_inside_a_run_is_refused(threads):
+    s = two_spheres(0.0101)
+    s.threads = threads
+    with pytest.raises(RuntimeError, match="while the scene is running"):
+        s.run(100, until=lambda: s.run(1), check_every=10)
+    assert s.step == 10  # the outer run stopped at its first check
+    s.run(5)  # and the scene runs again afterwards
+    assert s.step == 15
+
+
 def test_nan_position_is_refused_by_index():
     s = lattice_in_box(2)
     s.engines = engines()

@@ -22,7 +22,7 @@ namespace {
 constexpr std::uint64_t kRebalanceEvery = 256;
 constexpr std::uint64_t kLastGeneration = (std::uint64_t(1) << 32) - 1;
 
-// The contact history of pair/wall slot k as the law sees it.
+// The history of wall contact slot k as the law sees it.
 HEALDEM_INLINE HealHistory loadHistory(const std::vector<Real>& dm, const std::vector<Vector3r>& xi, std::size_t k,
                                bool tangential) {
     HealHistory h;
@@ -74,8 +74,8 @@ HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
 // Force on i and torques on i and j of candidate pair k, i at xi, j at xj moving with vj, wj (j's
 // from the particle arrays, or from the halo for a cross entry); its history updated; false if
 // it does not touch (or its centres coincide: no normal; unreachable after validation, which
-// refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix,
-// copied only when the material pair differs from the previous pair's (`last`).
+// refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix, copied only when the
+// material pair differs from the previous pair's (`last`).
 template <class Fx>
 HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj,
                               const Vector3r& vj, const Vector3r& wj, HealPhys& phys, std::size_t& last, Vector3r& f,

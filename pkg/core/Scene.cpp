@@ -200,11 +200,7 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
         bool& running;
         ~Done() { running = false; }
     } done{running_};
-    const std::size_t n = particles.size();
-    if (share.size() != static_cast<std::size_t>(threads) + 1 || share.back() != n) {
-        share.resize(threads + 1);
-        for (int t = 0; t <= threads; ++t) share[t] = n * t / threads;
-    }
+    if (share.size() != static_cast<std::size_t>(threads) + 1 || share.back() != particles.size()) shareEqually(threads);
     halted_ = false;
     error_ = nullptr;
     if (threads == 1) {
@@ -217,10 +213,7 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
 #pragma omp single
             {
                 team_ = omp_get_num_threads();  // fewer than asked if OpenMP limits them
-                if (team_ != threads) {
-                    share.resize(team_ + 1);
-                    for (int t = 0; t <= team_; ++t) share[t] = n * t / team_;
-                }
+                if (team_ != threads) shareEqually(team_);
             }
             runSteps(steps, poll, checkEvery);
         }
@@ -246,6 +239,12 @@ void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEv
         }
         if (poll && (s + 1) % checkEvery == 0) serial([&] { halted_ = poll(); });
     }
+}
+
+void Scene::shareEqually(int team) {
+    const std::size_t n = particles.size();
+    share.resize(team + 1);
+    for (int t = 0; t <= team; ++t) share[t] = n * t / team;
 }
 
 int Scene::rank() const { return team_ > 1 ? omp_get_thread_num() : 0; }

@@ -95,6 +95,7 @@ private:
     void checkEngineOrder() const;
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
+    void shareEqually(int team);  // shares of n/team particles each
     std::string lastEffectsLine_;
     int team_ = 1;
     bool running_ = false;

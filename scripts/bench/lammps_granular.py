@@ -83,7 +83,6 @@ the timed runs (``n_contacts_warmup`` after warm-up); ``ms_per_step`` one value 
 """
 
 import argparse
-import json
 import math
 import os
 import re
@@ -95,7 +94,7 @@ import tempfile
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from packing import add_run_options, read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
+from packing import add_run_options, print_result, read_packing, tile_packing  # noqa: E402  (shared with the other scripts)
 
 
 # Paper's Luding parameters (see the packing README); LAMMPS uses k1 or k2 as kn.
@@ -321,8 +320,6 @@ def main(argv):
     dangerous = sum(r.get("dangerous_builds", 0) for r in reps)
     end = reps[-1]["thermo"][-1]
     disp = read_displacements(os.path.join(workdir, "disp.txt"))
-    med = statistics.median(ms)
-
     print("LAMMPS %s, %d procs, lmp wall %.2f s in total" % (version, reps[0]["procs"], wall))
     print("warm-up %d steps in %.2f s: %d contacts (Z = %.3f), KE %.3e (%.3e without "
           "rattlers), pressure %.4f"
@@ -332,7 +329,6 @@ def main(argv):
         print("rep %d: %.4f ms/step  (%d steps in %.3f s, pair %.1f %%, %d neighbour builds)"
               % (i + 1, m, r["steps"], r["loop_s"], r.get("pair_pct", float("nan")),
                  r.get("neigh_builds", 0)))
-    print("median %.4f ms/step = %.1f ns per contact-step" % (med, med * 1e6 / n_end))
     print("contacts: %d after warm-up, %d at end (Z = %.3f); %d rattlers"
           % (n_warm, n_end, 2.0 * n_end / len(spheres), int(cnt_e["c_nrat"])))
     print("end: KE %.3e (%.3e without rattlers), rotational KE %.3e, pressure %.4f "
@@ -346,40 +342,12 @@ def main(argv):
     else:
         shutil.rmtree(workdir, ignore_errors=True)
 
-    result = {
-        "engine": "lammps",
-        "version": version,
-        "law": LAWS[args.law],
-        "n_particles": len(spheres),
-        "n_contacts": n_end,
-        "threads": reps[0]["procs"],
-        "dt": args.dt,
-        "steps": args.steps,
-        "reps": args.reps,
-        "ms_per_step": ms,
-        "ms_per_step_median": med,
-        "ns_per_contact_step": med * 1e6 / n_end,
-        "max_displacement": disp[-1],
-        # extra diagnostics
-        "package": debian_version(),
-        "n_contacts_warmup": n_warm,
-        "n_rattlers": int(cnt_e["c_nrat"]),
-        "displacement_median": statistics.median(disp),
-        "neigh_builds_timed": neigh_timed,
-        "kinetic_energy_warmup": warm["KinEng"],
-        "kinetic_energy_end": end["KinEng"],
-        "kinetic_energy_end_no_rattlers": cnt_e["c_kecon"],
-        "pressure_end": end["Press"],
-        "kn": args.kn,
-        "skin": skin,
-        "newton": args.newton,
-        "ranks": args.ranks,
-        "tile": args.tile,
-        "warmup": args.warmup,
-    }
-    sys.stdout.flush()
-    print(json.dumps(result))
-    sys.stdout.flush()
+    print_result("lammps", version, LAWS[args.law], len(spheres), n_end, reps[0]["procs"], args.dt, args, ms, disp,
+                 package=debian_version(), n_contacts_warmup=n_warm, n_rattlers=int(cnt_e["c_nrat"]),
+                 displacement_median=statistics.median(disp), neigh_builds_timed=neigh_timed,
+                 kinetic_energy_warmup=warm["KinEng"], kinetic_energy_end=end["KinEng"],
+                 kinetic_energy_end_no_rattlers=cnt_e["c_kecon"], pressure_end=end["Press"], kn=args.kn,
+                 skin=skin, newton=args.newton, ranks=args.ranks, tile=args.tile, warmup=args.warmup)
 
 
 if __name__ == "__main__":

@@ -1,10 +1,13 @@
-"""The shared reference packing of ../shared/bench (README.md there): reading, tiling, and the
-command-line options every benchmark script shares.
+"""The shared reference packing of ../shared/bench (README.md there): reading, tiling, the
+command-line options every benchmark script shares, and the result record they print.
 
 Plain Python (no numpy), so that YADE's interpreter, LAMMPS's driver and healdem's benchmark
 read the packing with the same code.
 """
+import json
 import os
+import statistics
+import sys
 
 DEFAULT_PACKING = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "bench",
                                "packing_1728_periodic.txt")
@@ -49,3 +52,21 @@ def tile_packing(box, spheres, k):
            for i in range(k) for j in range(k) for l in range(k)
            for (x, y, z, r) in spheres]
     return [k * b for b in box], out
+
+
+def print_result(engine, version, law, n_particles, n_contacts, threads, dt, args, ms, disp, **extra):
+    """Print the median line and, last, the one-line JSON record bench_vs_yade.py reads: the
+    keys every engine's script reports (ms per step of each timed run and their median, ns per
+    contact-step, the largest displacement over the timed runs), then the engine's own extras."""
+    med = statistics.median(ms)
+    print("median %.4f ms/step = %.1f ns per contact-step" % (med, med * 1e6 / n_contacts))
+    result = {
+        "engine": engine, "version": version, "law": law, "n_particles": n_particles,
+        "n_contacts": n_contacts, "threads": threads, "dt": dt, "steps": args.steps, "reps": args.reps,
+        "ms_per_step": ms, "ms_per_step_median": med, "ns_per_contact_step": med * 1e6 / n_contacts,
+        "max_displacement": disp[-1],
+    }
+    result.update(extra)
+    sys.stdout.flush()
+    print(json.dumps(result))
+    sys.stdout.flush()

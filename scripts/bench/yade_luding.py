@@ -83,7 +83,6 @@ Keys beyond the requested set are extra diagnostics.
 """
 
 import argparse
-import json
 import math
 import os
 import statistics
@@ -92,7 +91,7 @@ import time
 
 # Under `yade -x`, __file__ is YADE's own launcher; the script's path is sys.argv[0].
 sys.path.insert(0, os.path.dirname(os.path.abspath(sys.argv[0])))
-from packing import add_run_options, read_packing, tile_packing  # noqa: E402  (the scripts' shared reader)
+from packing import add_run_options, print_result, read_packing, tile_packing  # noqa: E402  (shared with the other scripts)
 
 import yade
 import yade.config
@@ -229,10 +228,8 @@ def main(argv):
     n_end = count_real()
     n_int = len(O.interactions)
     rattlers = count_rattlers()
-    med = statistics.median(ms)
     stress = utils.getStress().diagonal()
 
-    print("median %.4f ms/step = %.1f ns per contact-step" % (med, med * 1e6 / n_end))
     print("real contacts: %d after warm-up, %d at end (Z = %.3f); %d interactions incl. "
           "potential; %d rattlers" % (n_warm, n_end, 2.0 * n_end / len(O.bodies), n_int, rattlers))
     print("collider runs during timing: %d; stress diag %s" % (coll_runs, tuple(stress)))
@@ -240,33 +237,10 @@ def main(argv):
           % (disp[-1], disp[int(0.99 * (len(disp) - 1))], statistics.median(disp),
              sum(s[3] for s in spheres) / len(spheres)))
 
-    result = {
-        "engine": "yade",
-        "version": yade.config.version,
-        "law": LAWS[args.law],
-        "n_particles": len(O.bodies),
-        "n_contacts": n_end,
-        "threads": threads,
-        "dt": O.dt,
-        "steps": args.steps,
-        "reps": args.reps,
-        "ms_per_step": ms,
-        "ms_per_step_median": med,
-        "ns_per_contact_step": med * 1e6 / n_end,
-        "max_displacement": disp[-1],
-        # extra diagnostics
-        "n_contacts_warmup": n_warm,
-        "n_interactions": n_int,
-        "n_rattlers": rattlers,
-        "displacement_median": statistics.median(disp),
-        "collider_runs_timed": coll_runs,
-        "verlet_dist": args.verlet_dist,
-        "tile": args.tile,
-        "warmup": args.warmup,
-    }
-    sys.stdout.flush()
-    print(json.dumps(result))
-    sys.stdout.flush()
+    print_result("yade", yade.config.version, LAWS[args.law], len(O.bodies), n_end, threads, O.dt, args, ms, disp,
+                 n_contacts_warmup=n_warm, n_interactions=n_int, n_rattlers=rattlers,
+                 displacement_median=statistics.median(disp), collider_runs_timed=coll_runs,
+                 verlet_dist=args.verlet_dist, tile=args.tile, warmup=args.warmup)
 
 
 main(sys.argv[1:])

@@ -1,6 +1,6 @@
 // Law2_ScGeom_HealPhys_Luding: Luding's elasto-plastic, adhesive, viscous, frictional contact
 // law (Luding 2008, Granular Matter 10:235; Herbst & Luding 2008 Sect. 2), exactly as fixed by
-// ../shared/design/MODEL.md. Stateless apart from the contact's own HealHistory, and shared by
+// doc/design/MODEL.md. Stateless apart from the contact's own HealHistory, and shared by
 // every caller (the interaction loop and the LawTester), so that what is tested is what runs.
 //
 // The effect set Fx is a compile-time list of the physics a scene has, so that a scene without

@@ -2,7 +2,7 @@
 """healdem against Debian's YADE 2023.02a, side by side in one invocation (doc/performance.md).
 
 Both engines (and Debian's LAMMPS, gran/hooke/history, scripts/bench/lammps_granular.py, when
-installed: `apt-get install -y lammps`) run the shared reference packing (../shared/bench/packing_1728_periodic.txt, 1728
+installed: `apt-get install -y lammps`) run the reference packing (scripts/data/packing_1728_periodic.txt, 1728
 spheres, periodic, ~5,930 contacts) statically with Δt = 5e-6 and Luding's law: healdem's
 Law2_ScGeom_HealPhys_Luding with every effect on, YADE's Law2_ScGeom_LudingPhys_Basic
 (scripts/bench/yade_luding.py). Each configuration runs in a fresh process: warm-up steps, then
@@ -32,7 +32,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from packing import read_packing, tile_packing  # noqa: E402
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-PACKING = ROOT.parent / "shared" / "bench" / "packing_1728_periodic.txt"
+PACKING = ROOT / "scripts" / "data" / "packing_1728_periodic.txt"
 
 # Effect sets: the material keyword arguments that switch effects off.
 EFFECT_SETS = {

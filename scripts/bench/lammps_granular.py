@@ -1,7 +1,7 @@
 """LAMMPS half of the side-by-side DEM performance benchmark (static periodic packing).
 
 Twin of ``yade_luding.py``: loads the reference packing
-(``../shared/bench/packing_1728_periodic.txt`` beside the repository, see the README.md there), optionally
+(``scripts/data/packing_1728_periodic.txt``, see the README.md there), optionally
 tiles it K x K x K, writes a LAMMPS data file and input script into a temporary folder, runs
 Debian's ``lmp`` on it (optionally under ``mpirun -np R``), warms up, then times ``reps`` runs
 of ``steps`` steps and prints one JSON object as the very last line of stdout.

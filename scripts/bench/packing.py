@@ -1,4 +1,4 @@
-"""The shared reference packing of ../shared/bench (README.md there): reading, tiling, the
+"""The reference packing (scripts/data/packing_1728_periodic.txt, README.md there): reading, tiling, the
 command-line options every benchmark script shares, and the result record they print.
 
 Plain Python (no numpy), so that YADE's interpreter, LAMMPS's driver and healdem's benchmark
@@ -9,7 +9,7 @@ import os
 import statistics
 import sys
 
-DEFAULT_PACKING = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "..", "shared", "bench",
+DEFAULT_PACKING = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "data",
                                "packing_1728_periodic.txt")
 
 

@@ -1,6 +1,6 @@
 """YADE half of the side-by-side DEM performance benchmark (static periodic packing).
 
-Loads the reference packing (``../shared/bench/packing_1728_periodic.txt`` beside the repository, see the
+Loads the reference packing (``scripts/data/packing_1728_periodic.txt``, see the
 README.md beside it), optionally tiles it K x K x K, builds a periodic YADE scene with the
 paper's Luding contact law (or Cundall-Strack as a second reference), warms up, then times
 ``O.run(steps, True)`` a few times and prints one JSON object as the very last line.

@@ -5,11 +5,11 @@ import numpy as np
 
 import healdem
 
-BENCH = pathlib.Path(__file__).resolve().parents[3] / "shared" / "bench" / "packing_1728_periodic.txt"
+BENCH = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "data" / "packing_1728_periodic.txt"
 
 
 def read_packing(path=BENCH):
-    """Positions (N,3), radii (N,) and periodic box (3,) of a packing file of ../shared/bench."""
+    """Positions (N,3), radii (N,) and periodic box (3,) of a packing file in the reference format (scripts/data/README.md)."""
     with open(path) as f:
         header = f.readline()
     box = np.array([float(x) for x in header.split("L=")[1].split("(")[0].split()])

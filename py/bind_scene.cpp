@@ -1,6 +1,7 @@
 // Python bindings of the many-particle engine: Scene, walls and schedules, the engines, state
-// files and time-step guidance. Particle arrays are numpy views into the C++ storage (no copy):
-// valid until particles are added; take them again after add_spheres.
+// files and time-step guidance. Particle arrays are numpy views into the C++ storage (no copy);
+// each keeps the memory it shows alive (Scene::viewAnchor), so no view can reach freed memory.
+// Contact arrays, which every neighbour-list rebuild replaces, are read-only copies.
 #include <pybind11/eigen.h>
 #include <pybind11/functional.h>
 #include <pybind11/numpy.h>
@@ -8,6 +9,8 @@
 #include <pybind11/stl.h>
 
 #include <limits>
+#include <memory>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -32,17 +35,78 @@ using healdem::py_convert::rows3;
 
 namespace {
 
+// What a particle view holds on to: the scene, whose arrays it shows, and the scene's view anchor,
+// which takes those arrays over when the scene goes on with copies (add_spheres).
+struct ViewOwner {
+    std::shared_ptr<Scene> scene;
+    std::shared_ptr<Particles> anchor;
+};
+py::capsule viewOwner(const py::object& self) {
+    auto scene = self.cast<std::shared_ptr<Scene>>();
+    return py::capsule(new ViewOwner{scene, scene->viewAnchor()},
+                       [](void* o) { delete static_cast<ViewOwner*>(o); });
+}
 
-
-// A numpy view of a vector of Vector3r (N,3) or scalars (N,), kept alive by `owner`.
-py::array view3(std::vector<Vector3r>& v, py::object owner) {
+// A numpy view of one particle array, (N,3) for vectors, (N,) for scalars.
+py::array view3(const py::object& self, std::vector<Vector3r> Particles::*array) {
+    std::vector<Vector3r>& v = self.cast<Scene&>().particles.*array;
     return py::array_t<Real>({static_cast<py::ssize_t>(v.size()), py::ssize_t(3)},
                              {py::ssize_t(3 * sizeof(Real)), py::ssize_t(sizeof(Real))},
-                             v.empty() ? nullptr : v[0].data(), owner);
+                             v.empty() ? nullptr : v[0].data(), viewOwner(self));
 }
 template <class T>
-py::array view1(std::vector<T>& v, py::object owner) {
-    return py::array_t<T>({static_cast<py::ssize_t>(v.size())}, {py::ssize_t(sizeof(T))}, v.data(), owner);
+py::array view1(const py::object& self, std::vector<T> Particles::*array) {
+    std::vector<T>& v = self.cast<Scene&>().particles.*array;
+    return py::array_t<T>({static_cast<py::ssize_t>(v.size())}, {py::ssize_t(sizeof(T))}, v.data(), viewOwner(self));
+}
+
+// A read-only copy (the contact arrays: a snapshot of the list at the time of access).
+template <class A>
+A frozen(A a) {
+    a.attr("setflags")(py::arg("write") = false);
+    return a;
+}
+py::array copy3(const std::vector<Vector3r>& v) {
+    py::array_t<Real> a({static_cast<py::ssize_t>(v.size()), py::ssize_t(3)});
+    auto w = a.mutable_unchecked<2>();
+    for (std::size_t k = 0; k < v.size(); ++k)
+        for (int c = 0; c < 3; ++c) w(k, c) = v[k][c];
+    return frozen(a);
+}
+
+// The engine list from any Python iterable, with a clear message for what is not a healdem engine.
+std::vector<std::shared_ptr<Engine>> engineList(const py::iterable& items) {
+    std::vector<std::shared_ptr<Engine>> out;
+    std::size_t k = 0;
+    for (const py::handle item : items) {
+        if (!py::isinstance<Engine>(item)) {
+            const py::object type = py::type::of(item);
+            const std::string module = py::str(type.attr("__module__")), name = py::str(type.attr("__name__"));
+            std::string what = "a " + module + "." + name;
+            if (module.rfind("yade", 0) == 0) what += ", a YADE engine: it belongs in YADE's O.engines";
+            throw py::type_error("scene.engines: item " + std::to_string(k) + " is " + what +
+                                 "; a healdem scene runs healdem engines (healdem.ForceResetter(), "
+                                 "healdem.Collider(), healdem.InteractionLoop(), ...)");
+        }
+        out.push_back(item.cast<std::shared_ptr<Engine>>());
+        ++k;
+    }
+    return out;
+}
+
+std::string sceneRepr(const Scene& s) {
+    std::ostringstream r;
+    r.precision(6);
+    r << "Scene(n=" << s.particles.size() << ", contacts=" << s.contacts.touching() << ", ";
+    if (s.cell.enabled) {
+        r << "periodic cell " << s.cell.size[0] << " x " << s.cell.size[1] << " x " << s.cell.size[2] << " mm";
+    } else {
+        r << "walls=" << s.walls.size();
+        if (s.walls.size() == 6)
+            r << " (box " << s.boxLength(0) << " x " << s.boxLength(1) << " x " << s.boxLength(2) << " mm)";
+    }
+    r << ", time=" << s.time << " µs, step=" << s.step << ", dt=" << s.dt << " µs, threads=" << s.threads << ")";
+    return r.str();
 }
 
 py::dict timeStepDict(const TimeStepInfo& t) {
@@ -120,18 +184,19 @@ Build with the static constructors; call it with a time to evaluate.)doc")
                 w = copy;
             },
             py::arg("position"), "prescribed position x(t) [mm]")
-        .def_readonly("mode", &Wall::mode)
-        .def_readonly("mass", &Wall::mass)
-        .def_readonly("pressure", &Wall::pressure)
-        .def_readonly("motion", &Wall::motion)
+        .def_readonly("mode", &Wall::mode, "FIXED, PRESSURE or MOTION")
+        .def_readonly("mass", &Wall::mass, "pressure mode: the wall's mass [mg] (0: one layer of particles, set "
+                                           "when a run starts)")
+        .def_readonly("pressure", &Wall::pressure, "pressure mode: p(t) [1e9 Pa] pushing the wall into the sample")
+        .def_readonly("motion", &Wall::motion, "motion mode: the position x(t) [mm]")
         .def_readonly("load", &Wall::load, "force of its contacts pushing it out [1e3 N], last step")
         .def_readonly("area", &Wall::area, "face area [mm^2], last step")
         .def_readonly("load_position", &Wall::loadPosition, "position at which load was computed [mm]")
-        .def_readonly("contacts", &Wall::contacts)
+        .def_readonly("contacts", &Wall::contacts, "number of particles touching it [-], last step")
         .def_property_readonly("stress", &Wall::stress, "load/area, compressive positive [1e9 Pa]");
 
     py::class_<Engine, std::shared_ptr<Engine>>(m, "Engine", "Base of every engine of Scene.engines.")
-        .def_property_readonly("name", &Engine::name)
+        .def_property_readonly("name", &Engine::name, "the engine's type name (as in state files)")
         .def("__repr__", [](const Engine& e) { return e.name() + "()"; });
     py::class_<ForceResetter, Engine, std::shared_ptr<ForceResetter>>(m, "ForceResetter").def(py::init<>());
     py::class_<NewtonIntegrator, Engine, std::shared_ptr<NewtonIntegrator>>(m, "NewtonIntegrator",
@@ -144,15 +209,30 @@ Build with the static constructors; call it with a time to evaluate.)doc")
 Linked cells + Verlet list. skin [mm] (0: 0.2 x mean radius); the list is rebuilt when a particle
 moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps (for tests).)doc")
         .def(py::init([](Real skin, long every) {
+                 Collider::requireSkin(skin);
+                 Collider::requireRebuildEvery(every);
                  auto c = std::make_shared<Collider>();
                  c->skin = skin;
                  c->rebuildEvery = every;
                  return c;
              }),
              py::arg("skin") = 0.0, py::arg("rebuild_every") = 0)
-        .def_readwrite("skin", &Collider::skin)
-        .def_readwrite("rebuild_every", &Collider::rebuildEvery)
-        .def_property_readonly("rebuilds", &Collider::rebuilds);
+        .def_property(
+            "skin", [](const Collider& c) { return c.skin; },
+            [](Collider& c, Real skin) {
+                Collider::requireSkin(skin);
+                c.skin = skin;
+            },
+            "Verlet skin [mm], >= 0 (0: 0.2 x the mean radius, set when a run starts); a new skin acts from the "
+            "next rebuild")
+        .def_property(
+            "rebuild_every", [](const Collider& c) { return c.rebuildEvery; },
+            [](Collider& c, long every) {
+                Collider::requireRebuildEvery(every);
+                c.rebuildEvery = every;
+            },
+            "also rebuild every this many steps [steps], >= 0 (0: only when needed)")
+        .def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]");
     py::class_<BackgroundDamping, Engine, std::shared_ptr<BackgroundDamping>>(m, "BackgroundDamping",
                                                                               "f -= gamma_b v; q -= gamma_br a^2 w")
         .def(py::init([](Real gb, Real gbr) {
@@ -163,27 +243,40 @@ moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps
                  return e;
              }),
              py::arg("gamma_b") = 2e-4, py::arg("gamma_br") = 5e-5)
-        .def_readonly("gamma_b", &BackgroundDamping::gammaB)
-        .def_readonly("gamma_br", &BackgroundDamping::gammaBr);
+        .def_readonly("gamma_b", &BackgroundDamping::gammaB, "translational background viscosity γb [mg/µs]")
+        .def_readonly("gamma_br", &BackgroundDamping::gammaBr, "rotational background viscosity γbr [mg/µs]");
     py::class_<Recorder, Engine, std::shared_ptr<Recorder>>(m, "Recorder", R"doc(
 Every `interval` steps one row: t, step, <wall>_position/_load/_stress/_contacts, strain_x/y/z,
 box_x/y/z, ekin_trans, ekin_rot, contacts, coordination, volume_fraction. table(): dict of numpy
 arrays.)doc")
         .def(py::init([](long interval) {
+                 Recorder::requireInterval(interval);
                  auto r = std::make_shared<Recorder>();
                  r->interval = interval;
                  return r;
              }),
              py::arg("interval") = 100)
-        .def_readwrite("interval", &Recorder::interval)
+        .def_property(
+            "interval", [](const Recorder& r) { return r.interval; },
+            [](Recorder& r, long every) {
+                Recorder::requireInterval(every);
+                r.interval = every;
+            },
+            "steps between rows [steps], >= 1")
         .def("record", &Recorder::record, py::arg("scene"), "add one row now")
-        .def("clear", &Recorder::clear)
+        .def("clear", &Recorder::clear, "drop every row (and the columns, made again at the next start)")
         .def("table", [](const Recorder& r) {
             py::dict d;
-            for (std::size_t c = 0; c < r.columns().size(); ++c)
-                d[py::str(r.columns()[c])] = py::array_t<Real>(r.data()[c].size(), r.data()[c].data());
+            for (std::size_t c = 0; c < r.columns().size(); ++c) {
+                const std::string& name = r.columns()[c];
+                const std::vector<Real>& col = r.data()[c];
+                if (Recorder::integerColumn(name))
+                    d[py::str(name)] = py::array_t<std::int64_t>(py::array_t<Real>(col.size(), col.data()));
+                else
+                    d[py::str(name)] = py::array_t<Real>(col.size(), col.data());
+            }
             return d;
-        });
+        }, "every column as a numpy array (counts as int64), by name");
 
     // Functor tags: the interaction loop's dispatch is fixed (one law), the list says which.
     py::class_<Ig2_Sphere_Sphere_ScGeom>(m, "Ig2_Sphere_Sphere_ScGeom").def(py::init<>());
@@ -218,7 +311,8 @@ adopt_overlaps=True starts overlaps found at the first run as contacts loaded to
              py::arg("law2") = py::list(py::make_tuple(Law2_ScGeom_HealPhys_Luding())),
              py::arg("general_kernel") = false, py::arg("adopt_overlaps") = false)
         .def_readwrite("adopt_overlaps", &InteractionLoop::adoptOverlaps,
-                       "start virgin overlaps as contacts loaded to min(delta, delta*) instead of refusing them")
+                       "start the virgin overlaps of a configuration placed by hand as contacts loaded to "
+                       "min(delta, delta*) instead of refusing them (contacts a run makes start virgin)")
         .def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use");
 
     py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", R"doc(
@@ -230,58 +324,81 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
             return s;
         }))
         .def("add_material", &Scene::addMaterial, py::arg("material"), "returns its index")
-        .def_readonly("materials", &Scene::materials)
+        .def_readonly("materials", &Scene::materials, "the materials (copies: a material is fixed once added)")
         .def(
             "add_spheres",
             [](Scene& s, const py::object& pos, const std::vector<Real>& radii, int material, const py::object& vel) {
                 return s.addSpheres(rows3(pos, "positions"), radii, material, rows3(vel, "velocities"));
             },
             py::arg("positions"), py::arg("radii"), py::arg("material") = 0, py::arg("velocities") = py::none(),
-            "add spheres (positions (N,3) [mm], radii (N,) [mm]); returns the index of the first")
+            "add spheres (positions (N,3) [mm], radii (N,) [mm], velocities (N,3) [mm/µs]); returns the index of "
+            "the first. Views taken before (scene.pos, ...) keep showing the particles as they were and no "
+            "longer reach the scene: take them again")
         .def("set_box", &Scene::setBox, py::arg("lo"), py::arg("hi"), py::arg("mu") = 0.0, py::arg("kc") = 0.0,
-             "six fixed walls on the faces of [lo, hi]")
-        .def("set_periodic", &Scene::setPeriodic, py::arg("size"))
-        .def_property_readonly("periodic", [](const Scene& s) { return s.cell.enabled; })
-        .def_property_readonly("cell_size", [](const Scene& s) { return s.cell.size; })
+             "six fixed walls on the faces of [lo, hi] [mm], with friction mu [-] and adhesion kc [mg/µs²]")
+        .def("set_periodic", &Scene::setPeriodic, py::arg("size"), "a periodic cell [0, size) [mm], no walls")
+        .def_property_readonly("periodic", [](const Scene& s) { return s.cell.enabled; }, "True with a periodic cell")
+        .def_property_readonly("cell_size", [](const Scene& s) { return s.cell.size; },
+                               "edges of the periodic cell [mm]")
         .def("wall", &Scene::wall, py::arg("name"), py::return_value_policy::reference_internal,
-             "the wall 'x-', 'x+', ... 'z+'")
+             "the wall 'x-', 'x+', ... 'z+' (a live reference)")
         .def_property_readonly(
             "walls", [](py::object self) {
                 Scene& s = self.cast<Scene&>();
                 py::list l;
                 for (Wall& w : s.walls) l.append(py::cast(&w, py::return_value_policy::reference_internal, self));
                 return l;
-            })
-        .def("box_length", &Scene::boxLength, py::arg("axis"))
+            }, "every wall (live references)")
+        .def("box_length", &Scene::boxLength, py::arg("axis"),
+             "box edge along axis 0, 1, 2 [mm]: between the walls, else the periodic length, else 0")
         .def_property(
-            "engines", [](const Scene& s) { return s.engines; },
-            [](Scene& s, const std::vector<std::shared_ptr<Engine>>& e) { s.engines = e; })
+            "_engines", [](const Scene& s) { return s.engines; },
+            [](Scene& s, const py::iterable& items) {
+                if (s.running())
+                    throw std::logic_error("scene.engines cannot change during a run (from its until callback): stop "
+                                           "the run (until returns True), change the list, then run again");
+                s.engines = engineList(items);
+            },
+            "the engine list as a plain list (scene.engines is its live, editable form)")
         .def_property(
             "dt", [](const Scene& s) { return s.dt; },
             [](Scene& s, Real dt) {
-                requirePositive("dt", dt);
+                requirePositive("dt", dt, "µs");
                 s.dt = dt;
-            })
-        .def_readonly("time", &Scene::time)
-        .def_readonly("step", &Scene::step)
+            },
+            "time step Δt [µs], > 0; checked against the stability bound when a run starts")
+        .def_readonly("time", &Scene::time, "simulated time [µs]")
+        .def_readonly("step", &Scene::step, "steps run so far [-]")
         .def_property(
             "threads", [](const Scene& s) { return s.threads; },
             [](Scene& s, int n) {
                 if (n < 1) invalid("threads", n, ">= 1");
+                if (s.running()) throw std::logic_error("scene.threads cannot change during a run");
                 s.threads = n;
-            })
+            },
+            "OpenMP threads of a run [-], >= 1 (results are bit-identical for any count)")
         .def_readwrite("force_dt", &Scene::forceDt, "run even above the stability bound of dt (warns)")
-        .def_property_readonly("n", [](const Scene& s) { return s.particles.size(); })
-        .def_property_readonly("pos", [](py::object self) { return view3(self.cast<Scene&>().particles.pos, self); })
-        .def_property_readonly("vel", [](py::object self) { return view3(self.cast<Scene&>().particles.vel, self); })
-        .def_property_readonly("angvel", [](py::object self) { return view3(self.cast<Scene&>().particles.angVel, self); })
-        .def_property_readonly("force", [](py::object self) { return view3(self.cast<Scene&>().particles.force, self); })
-        .def_property_readonly("torque", [](py::object self) { return view3(self.cast<Scene&>().particles.torque, self); })
-        .def_property_readonly("radius", [](py::object self) { return view1(self.cast<Scene&>().particles.radius, self); })
-        .def_property_readonly("mass", [](py::object self) { return view1(self.cast<Scene&>().particles.mass, self); })
-        .def_property_readonly("kc", [](py::object self) { return view1(self.cast<Scene&>().particles.kc, self); })
-        .def_property_readonly("healed", [](py::object self) { return view1(self.cast<Scene&>().particles.healed, self); })
-        .def_property_readonly("material", [](py::object self) { return view1(self.cast<Scene&>().particles.material, self); })
+        .def_property_readonly("n", [](const Scene& s) { return s.particles.size(); }, "number of particles [-]")
+        .def_property_readonly("pos", [](py::object self) { return view3(self, &Particles::pos); },
+                               "centres (N,3) [mm], never wrapped into a periodic cell (a view)")
+        .def_property_readonly("vel", [](py::object self) { return view3(self, &Particles::vel); },
+                               "velocities (N,3) [mm/µs], at the leapfrog half step (a view)")
+        .def_property_readonly("angvel", [](py::object self) { return view3(self, &Particles::angVel); },
+                               "angular velocities (N,3) [1/µs] (a view)")
+        .def_property_readonly("force", [](py::object self) { return view3(self, &Particles::force); },
+                               "total forces (N,3) of the last step [1e3 N] (a view)")
+        .def_property_readonly("torque", [](py::object self) { return view3(self, &Particles::torque); },
+                               "total torques (N,3) of the last step [1e3 N mm] (a view)")
+        .def_property_readonly("radius", [](py::object self) { return view1(self, &Particles::radius); },
+                               "radii (N,) [mm] (a view; fixed while a run lasts)")
+        .def_property_readonly("mass", [](py::object self) { return view1(self, &Particles::mass); },
+                               "masses (N,) [mg] (a view; fixed while a run lasts)")
+        .def_property_readonly("kc", [](py::object self) { return view1(self, &Particles::kc); },
+                               "current adhesion stiffness of each particle (N,) [mg/µs²] (a view)")
+        .def_property_readonly("healed", [](py::object self) { return view1(self, &Particles::healed); },
+                               "1 for a healed particle (N,) [-] (a view)")
+        .def_property_readonly("material", [](py::object self) { return view1(self, &Particles::material); },
+                               "material index of each particle (N,) [-] (a view; fixed while a run lasts)")
         .def_property_readonly("contact_pairs",
                                [](const Scene& s) {
                                    py::array_t<std::int32_t> a({static_cast<py::ssize_t>(s.contacts.size()), py::ssize_t(2)});
@@ -290,13 +407,20 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
                                        w(k, 0) = s.contacts.pairs[k].i;
                                        w(k, 1) = s.contacts.pairs[k].j;
                                    }
-                                   return a;
+                                   return frozen(a);
                                },
-                               "candidate pairs (i, j) of the neighbour list (a copy)")
-        .def_property_readonly("contact_delta_max", [](py::object self) { return view1(self.cast<Scene&>().contacts.deltaMax, self); })
-        .def_property_readonly("contact_xi", [](py::object self) { return view3(self.cast<Scene&>().contacts.xi, self); },
-                               "tangential springs (M,3); (0,3) when the scene keeps no tangential history")
-        .def_property_readonly("n_contacts", [](const Scene& s) { return s.contacts.touching(); })
+                               "candidate pairs (M,2) (i, j) of the neighbour list [-] (a read-only copy)")
+        .def_property_readonly(
+            "contact_delta_max",
+            [](const Scene& s) {
+                return frozen(py::array_t<Real>(s.contacts.deltaMax.size(), s.contacts.deltaMax.data()));
+            },
+            "δmax of each candidate pair (M,) [mm], 0 when not touching (a read-only copy)")
+        .def_property_readonly("contact_xi", [](const Scene& s) { return copy3(s.contacts.xi); },
+                               "tangential springs ξ (M,3) [mm]; (0,3) when the scene keeps no tangential history "
+                               "(a read-only copy)")
+        .def_property_readonly("n_contacts", [](const Scene& s) { return s.contacts.touching(); },
+                               "touching particle pairs after the last step [-]")
         .def(
             "_run",
             [](Scene& s, long steps, py::object poll, long checkEvery) {
@@ -307,13 +431,17 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
                 s.run(steps, f, checkEvery);
             },
             py::arg("steps"), py::arg("poll") = py::none(), py::arg("check_every") = 1000)
-        .def("start", &Scene::start, "validate and prepare a run without stepping")
+        .def("start", [](Scene& s) {
+            if (s.running()) throw std::logic_error("Scene.start called during a run (from its until callback)");
+            s.start();
+        }, "validate and prepare a run without stepping")
         .def("active_effects", [](const Scene& s) { return effectsDict(s.effects); },
              "effects found when the last run started")
-        .def_readonly("messages", &Scene::messages)
+        .def_readonly("messages", &Scene::messages, "what the last run start said (effects line, warnings)")
         .def_readwrite("log", &Scene::log, "called with each message of a run start (default: print); None: silent")
+        .def("__repr__", &sceneRepr)
         .def("time_step", [](Scene& s) {
-            s.effects = deriveEffects(s);
+            if (!s.running()) s.effects = deriveEffects(s);  // inside a run its effects stand
             return timeStepDict(estimateTimeStep(s));
         }, "tc, the stability bound and the recommended dt from the stiffest reachable branch")
         .def("save", [](const Scene& s, const std::string& path) { saveState(s, path); }, py::arg("path"),
@@ -328,4 +456,5 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
             py::arg("path"), "read a state file written by save()");
 
     m.attr("STATE_FORMAT_VERSION") = kStateFormatVersion;
+    py::register_exception<UnstableRunError>(m, "UnstableRunError", PyExc_RuntimeError);
 }

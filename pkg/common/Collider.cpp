@@ -16,24 +16,25 @@ void Collider::start(Scene& scene) {
         for (Real a : p.radius) sum += a;
         skin = 0.2 * sum / static_cast<Real>(p.size());
     }
-    requirePositive("Collider.skin", skin);
-    if (rebuildEvery < 0) invalid("Collider.rebuild_every", static_cast<Real>(rebuildEvery), ">= 0");
+    requireSkin(skin);
+    requireRebuildEvery(rebuildEvery);
     if (scene.cell.enabled) {
         const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
         for (int a = 0; a < 3; ++a) {
             const Real need = 2 * (2 * aMax + skin);
             if (scene.cell.size[a] < need) {
                 std::ostringstream s;
+                s.precision(6);
                 s << "periodic cell size[" << "xyz"[a] << "] = " << scene.cell.size[a]
-                  << " is too small: must be >= 2 (2 a_max + skin) = " << need
-                  << " so that each pair has one nearest image";
+                  << " mm is too small: must be >= 2 (2 a_max + skin) = " << need
+                  << " mm so that each pair has one nearest image";
                 throw std::invalid_argument(s.str());
             }
         }
     }
     if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
     if (needsRebuild(scene)) build(scene);
-    lanes_.assign(scene.threads, Lane{{0, 0}, sinceBuild_, 0});
+    lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, 0});
 }
 
 void Collider::action(Scene& scene) {
@@ -41,31 +42,69 @@ void Collider::action(Scene& scene) {
     ++me.since;
     me.tick ^= 1;
     const Scene::Range r = scene.owned();
-    me.moved2[me.tick] = moved2(scene, r.begin, r.end);
+    const bool box = !scene.walls.empty();
+    me.seen[me.tick] = box ? watch<true>(scene, r.begin, r.end) : watch<false>(scene, r.begin, r.end);
     scene.barrier();
-    Real worst = 0;
-    for (int t = 0; t < scene.team(); ++t) worst = std::max(worst, lanes_[t].moved2[me.tick]);
-    if (worst > skin * skin / 4 || (rebuildEvery > 0 && me.since >= rebuildEvery))
+    Watch all;
+    for (int t = 0; t < scene.team(); ++t) {
+        const Watch& w = lanes_[t].seen[me.tick];
+        all.moved2 = std::max(all.moved2, w.moved2);
+        all.sum += w.sum;
+        all.lo = all.lo.cwiseMin(w.lo);
+        all.hi = all.hi.cwiseMax(w.hi);
+    }
+    bool sane = std::isfinite(all.sum);
+    for (const Wall& w : scene.walls)  // every centre strictly inside every wall
+        sane = sane && (w.side < 0 ? all.lo[w.axis] > w.position : all.hi[w.axis] < w.position);
+    if (!sane) {
+        scene.serial([&] { reportUnstable(scene); });
+        return;
+    }
+    if (all.moved2 > builtSkin_ * builtSkin_ / 4 || (rebuildEvery > 0 && me.since >= rebuildEvery))
         scene.serial([&] { build(scene); });
 }
 
-Real Collider::moved2(const Scene& scene, std::size_t begin, std::size_t end) const {
+template <bool box>
+Collider::Watch Collider::watch(const Scene& scene, std::size_t begin, std::size_t end) const {
+    const Vector3r* pos = scene.particles.pos.data();
+    const Vector3r* ref = refPos_.data();
+    Watch w;
+    for (std::size_t i = begin; i < end; ++i) {
+        const Real d2 = (pos[i] - ref[i]).squaredNorm();
+        w.moved2 = std::max(w.moved2, d2);
+        w.sum += d2;
+        if (box) {
+            w.lo = w.lo.cwiseMin(pos[i]);
+            w.hi = w.hi.cwiseMax(pos[i]);
+        }
+    }
+    return w;
+}
+
+void Collider::reportUnstable(const Scene& scene) const {
     const Particles& p = scene.particles;
-    Real worst = 0;
-    for (std::size_t i = begin; i < end; ++i) worst = std::max(worst, (p.pos[i] - refPos_[i]).squaredNorm());
-    return worst;
+    for (std::size_t i = 0; i < p.size(); ++i)
+        if (!isFinite(p.pos[i])) scene.unstable(i, "has a non-finite position");
+    for (std::size_t i = 0; i < p.size(); ++i)
+        for (const Wall& w : scene.walls)
+            if (!((p.pos[i][w.axis] - w.position) * w.inwardSign() > 0))
+                scene.unstable(i, "has crossed wall " + w.name() + " (at " + withUnit(w.position, "mm") +
+                                      ", moving at " + withUnit(w.velocity, "mm/µs") + ")");
+    throw std::logic_error("Collider: the run was found unstable but no particle is at fault");
 }
 
 bool Collider::needsRebuild(const Scene& scene) const {
     const std::size_t n = scene.particles.size();
     if (refPos_.size() != n) return true;
     if (rebuildEvery > 0 && sinceBuild_ >= rebuildEvery) return true;
-    return moved2(scene, 0, n) > skin * skin / 4;
+    return watch<false>(scene, 0, n).moved2 > builtSkin_ * builtSkin_ / 4 || skin != builtSkin_;
 }
 
 void Collider::build(Scene& scene) {
     const Particles& p = scene.particles;
     const std::size_t n = p.size();
+    for (std::size_t i = 0; i < n; ++i)  // a cell index of a non-finite position is undefined
+        if (!isFinite(p.pos[i])) scene.unstable(i, "has a non-finite position");
     const bool periodic = scene.cell.enabled;
     const Vector3r L = scene.cell.size;
     const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
@@ -143,7 +182,7 @@ void Collider::build(Scene& scene) {
                         if (periodic) {
                             for (int a = 0; a < 3; ++a) {
                                 const Real s = -std::round(r[a] / L[a]);
-                                pr.shift[a] = static_cast<std::int8_t>(s);
+                                pr.shift[a] = static_cast<std::int32_t>(s);
                                 r[a] += s * L[a];
                             }
                         }
@@ -158,6 +197,7 @@ void Collider::build(Scene& scene) {
     }
     scene.contacts.merge(std::move(fresh));
     refPos_ = p.pos;
+    builtSkin_ = skin;
     sinceBuild_ = 0;
     for (Lane& l : lanes_) l.since = 0;
     ++rebuilds_;

@@ -3,11 +3,18 @@
 // half the skin since the last build (then no pair can have come into contact unseen), or when
 // the particle count changed. Contact history is carried across rebuilds by ContactStore::merge.
 // Cost: linear in N for a build (counting sort into cells), linear for the displacement check.
+//
+// The displacement check, which reads every position every step, also watches the run: a
+// non-finite position or a centre outside a wall stops it at once (Scene::unstable), before the
+// step's forces are computed from it. Non-finite forces and velocities reach the positions within
+// the step they arise (leapfrog), so they are caught at the next step.
 #pragma once
+#include <limits>
 #include <vector>
 
 #include "../core/Engine.hpp"
 #include "../core/Scene.hpp"
+#include "../core/Validate.hpp"
 
 namespace healdem {
 
@@ -23,21 +30,38 @@ public:
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
+    // The parameters' checks, also made when they are set from Python.
+    static void requireSkin(Real skin) {
+        requireNonNegative("Collider.skin", skin, "mm", " (0: 0.2 x the mean radius, set when a run starts)");
+    }
+    static void requireRebuildEvery(long every) {
+        if (every < 0) invalid("Collider.rebuild_every", every, ">= 0 (0: rebuild only when needed)");
+    }
+
     long rebuilds() const { return rebuilds_; }
     void build(Scene& scene);  // rebuild now
 
 private:
-    Real moved2(const Scene& scene, std::size_t begin, std::size_t end) const;  // largest squared displacement
+    // What a thread's particles did since the last build: the largest squared displacement, the
+    // sum of all of them (non-finite once any position is) and their bounding box.
+    struct Watch {
+        Real moved2 = 0, sum = 0;
+        Vector3r lo = Vector3r::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
+    };
+    template <bool box>
+    Watch watch(const Scene& scene, std::size_t begin, std::size_t end) const;
     bool needsRebuild(const Scene& scene) const;
+    [[noreturn]] void reportUnstable(const Scene& scene) const;
 
     std::vector<Vector3r> refPos_;  // positions at the last build
+    Real builtSkin_ = 0;            // the skin of the last build (a new skin acts from the next one)
     long rebuilds_ = 0;
     long sinceBuild_ = 0;           // steps since the last build (between runs)
     // What each thread knows during a run: its particles' largest displacement (two slots,
     // alternating by step, so that a thread a step ahead never overwrites what another still
     // reads) and its own count of steps since the last build; all threads decide alike.
     struct alignas(64) Lane {
-        Real moved2[2];
+        Watch seen[2];
         long since;
         int tick;
     };

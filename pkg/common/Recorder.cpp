@@ -27,7 +27,7 @@ void Recorder::define(const Scene& scene) {
 }
 
 void Recorder::start(Scene& scene) {
-    if (interval < 1) invalid("Recorder.interval", static_cast<Real>(interval), ">= 1");
+    requireInterval(interval);
     if (names_.empty()) {
         define(scene);
     } else if (layout_ != wallLayout(scene)) {

@@ -9,6 +9,7 @@
 
 #include "../core/Engine.hpp"
 #include "../core/Scene.hpp"
+#include "../core/Validate.hpp"
 
 namespace healdem {
 
@@ -22,7 +23,15 @@ public:
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
+    static void requireInterval(long every) {
+        if (every < 1) invalid("Recorder.interval", every, ">= 1 (steps between rows)");
+    }
     const std::vector<std::string>& columns() const { return names_; }
+    // Columns that count (step, contacts): integers in tables.
+    static bool integerColumn(const std::string& name) {
+        return name == "step" || name == "contacts" ||
+               (name.size() > 9 && name.compare(name.size() - 9, 9, "_contacts") == 0);
+    }
     const std::vector<std::vector<Real>>& data() const { return data_; }
     void clear();
     void record(const Scene& scene);  // one row now

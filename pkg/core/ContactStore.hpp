@@ -12,7 +12,9 @@ namespace healdem {
 
 struct Pair {
     std::int32_t i, j;       // i < j
-    std::int8_t shift[3];    // periodic image of j: r_ij = r_i - r_j + shift ⊙ L
+    // Periodic image of j: r_ij = r_i - r_j + shift ⊙ L. Positions are never wrapped, so the shift
+    // grows with the cells a particle has crossed: 32 bits never overflow.
+    std::int32_t shift[3];
     bool operator<(const Pair& o) const { return i < o.i || (i == o.i && j < o.j); }
     bool samePair(const Pair& o) const { return i == o.i && j == o.j; }
 };

@@ -13,7 +13,18 @@
 
 namespace healdem {
 
+namespace {
+// Structure (particles, walls, materials, the engine list) is fixed while a run lasts: the
+// engines sized their per-particle and per-wall data when it started.
+void refuseWhileRunning(const Scene& s, const char* what) {
+    if (s.running())
+        throw std::logic_error(std::string(what) + " is not possible during a run (from its until callback): "
+                               "stop the run (until returns True), change the scene, then run again");
+}
+}  // namespace
+
 int Scene::addMaterial(const HealMat& m) {
+    refuseWhileRunning(*this, "add_material");
     m.validate();
     materials.push_back(m);
     return static_cast<int>(materials.size()) - 1;
@@ -21,6 +32,7 @@ int Scene::addMaterial(const HealMat& m) {
 
 std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vector<Real>& radii, int mat,
                               const std::vector<Vector3r>& vel) {
+    refuseWhileRunning(*this, "add_spheres");
     if (mat < 0 || mat >= static_cast<int>(materials.size()))
         invalid("material", mat, "the index of an added material (0.." + std::to_string(materials.size()) + ")");
     if (radii.size() != pos.size())
@@ -30,9 +42,15 @@ std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vecto
         throw std::invalid_argument("velocities: got " + std::to_string(vel.size()) + " rows for " +
                                     std::to_string(pos.size()) + " positions");
     for (std::size_t k = 0; k < pos.size(); ++k) {
-        requireFiniteAt("positions", k, pos[k]);
-        requirePositiveAt("radii", k, radii[k]);
-        if (!vel.empty()) requireFiniteAt("velocities", k, vel[k]);
+        requireFiniteAt("positions", k, pos[k], "mm");
+        requirePositiveAt("radii", k, radii[k], "mm");
+        if (!vel.empty()) requireFiniteAt("velocities", k, vel[k], "mm/µs");
+    }
+    if (auto held = anchor_.lock()) {  // views show the current arrays: leave those to them
+        Particles copy = particles;
+        std::swap(*held, particles);
+        particles = std::move(copy);
+        anchor_.reset();
     }
     const std::size_t first = particles.size();
     particles.resize(first + pos.size());
@@ -46,16 +64,27 @@ std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vecto
         particles.kc[i] = m.kc;
         particles.material[i] = mat;
     }
-    for (WallContacts& wc : wallContacts) wc = WallContacts();  // resized at the next start
+    // The new particles touch no wall yet; every existing wall contact keeps its history.
+    for (WallContacts& wc : wallContacts) {
+        wc.deltaMax.resize(particles.size(), 0);
+        if (!wc.xi.empty()) wc.xi.resize(particles.size(), Vector3r::Zero());
+    }
     return first;
 }
 
+std::shared_ptr<Particles> Scene::viewAnchor() {
+    std::shared_ptr<Particles> held = anchor_.lock();
+    if (!held) anchor_ = held = std::make_shared<Particles>();
+    return held;
+}
+
 void Scene::setBox(const Vector3r& lo, const Vector3r& hi, Real mu, Real kc) {
-    requireFinite("box lo", lo);
-    requireFinite("box hi", hi);
+    refuseWhileRunning(*this, "set_box");
+    requireFinite("box lo", lo, "mm");
+    requireFinite("box hi", hi, "mm");
     std::vector<Wall> fresh;
     for (int a = 0; a < 3; ++a) {
-        if (!(hi[a] > lo[a])) invalid(std::string("box hi[") + "xyz"[a] + "]", hi[a], "> lo = " + std::to_string(lo[a]));
+        if (!(hi[a] > lo[a])) invalid(std::string("box hi[") + "xyz"[a] + "]", hi[a], "> lo = " + withUnit(lo[a], "mm"), "mm");
         for (int side : {-1, 1}) {
             Wall w;
             w.axis = a;
@@ -68,7 +97,7 @@ void Scene::setBox(const Vector3r& lo, const Vector3r& hi, Real mu, Real kc) {
         }
     }
     walls = fresh;
-    wallContacts.assign(walls.size(), WallContacts());
+    wallContacts.assign(walls.size(), WallContacts{std::vector<Real>(particles.size(), 0), {}});
 }
 
 int Scene::wallIndex(int axis, int side) const {
@@ -86,7 +115,8 @@ Wall& Scene::wall(const std::string& name) {
 }
 
 void Scene::setPeriodic(const Vector3r& size) {
-    for (int a = 0; a < 3; ++a) requirePositive(std::string("periodic cell size[") + "xyz"[a] + "]", size[a]);
+    refuseWhileRunning(*this, "set_periodic");
+    for (int a = 0; a < 3; ++a) requirePositive(std::string("periodic cell size[") + "xyz"[a] + "]", size[a], "mm");
     cell.enabled = true;
     cell.size = size;
 }
@@ -99,18 +129,18 @@ Real Scene::boxLength(int axis) const {
 
 void Scene::validate() const {
     if (particles.size() == 0) throw std::invalid_argument("empty scene: add spheres before running");
-    requirePositive("dt", dt);
-    requireFinite("time", time);
+    requirePositive("dt", dt, "µs");
+    requireFinite("time", time, "µs");
     if (threads < 1) invalid("threads", threads, ">= 1");
     for (const HealMat& m : materials) m.validate();
     const Particles& p = particles;
     for (std::size_t i = 0; i < p.size(); ++i) {
-        requireFiniteAt("pos", i, p.pos[i]);
-        requireFiniteAt("vel", i, p.vel[i]);
-        requireFiniteAt("angvel", i, p.angVel[i]);
-        requirePositiveAt("radius", i, p.radius[i]);
-        requirePositiveAt("mass", i, p.mass[i]);
-        requireNonNegativeAt("kc", i, p.kc[i]);
+        requireFiniteAt("pos", i, p.pos[i], "mm");
+        requireFiniteAt("vel", i, p.vel[i], "mm/µs");
+        requireFiniteAt("angvel", i, p.angVel[i], "1/µs");
+        requirePositiveAt("radius", i, p.radius[i], "mm");
+        requirePositiveAt("mass", i, p.mass[i], "mg");
+        requireNonNegativeAt("kc", i, p.kc[i], "mg/µs²");
         if (p.material[i] < 0 || p.material[i] >= static_cast<int>(materials.size()))
             invalid(rowName("material", i), p.material[i], "an index of scene.materials");
     }
@@ -151,14 +181,12 @@ void Scene::start() {
     if (contacts.tangential != effects.friction) contacts.setTangential(effects.friction);
     wallContacts.resize(walls.size());
     for (WallContacts& wc : wallContacts) {
-        if (wc.deltaMax.size() != particles.size()) wc = WallContacts{std::vector<Real>(particles.size(), 0), {}};
-        if (effects.friction && wc.xi.size() != particles.size()) wc.xi.assign(particles.size(), Vector3r::Zero());
+        wc.deltaMax.resize(particles.size(), 0);
+        if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
         if (!effects.friction) wc.xi.clear();
     }
-    Real totalMass = 0;
-    for (Real m : particles.mass) totalMass += m;
-    for (Wall& w : walls)
-        if (w.mode == WallMode::Pressure && w.mass == 0) w.mass = defaultWallMass(totalMass, particles.size());
+    setDefaultWallMasses();
+    checkWallMotion();
     const std::string line = "healdem: active effects: " + effects.describe() + " (" + std::to_string(threads) +
                              " thread" + (threads > 1 ? "s" : "") + ")";
     if (line != lastEffectsLine_) say(line);  // printed when a run starts with a new set
@@ -166,33 +194,146 @@ void Scene::start() {
     checkTimeStep(*this, forceDt, [this](const std::string& m) { say(m); });
     checkEngineOrder();
     for (auto& e : engines) e->start(*this);
+    fixed_ = fingerprint();
+}
+
+void Scene::setDefaultWallMasses() {
+    Real totalMass = 0;
+    for (Real m : particles.mass) totalMass += m;
+    for (Wall& w : walls)
+        if (w.mode == WallMode::Pressure && w.mass == 0) w.mass = defaultWallMass(totalMass, particles.size());
+}
+
+void Scene::checkWallMotion() const {
+    // A prescribed motion must start where the wall stands, or the wall would jump in one step
+    // (with the velocity of that jump entering its contacts). A run that ends leaves a moving
+    // wall exactly at x(time), so continuing runs pass.
+    Real aMean = 0;
+    for (Real a : particles.radius) aMean += a / static_cast<Real>(particles.size());
+    for (const Wall& w : walls) {
+        if (w.mode != WallMode::Motion) continue;
+        const Real x = w.motion(time);
+        if (std::abs(x - w.position) > 1e-6 * aMean)
+            throw std::invalid_argument("wall " + w.name() + ": its motion schedule gives x(t = " + withUnit(time, "µs") +
+                                        ") = " + withUnit(x, "mm") + " but the wall stands at " +
+                                        withUnit(w.position, "mm") + ": a schedule must start where the wall is "
+                                        "(e.g. Schedule.cosine(base=wall.position, ..., t0=scene.time)), else the "
+                                        "wall jumps " + withUnit(x - w.position, "mm") + " in one step");
+    }
+}
+
+namespace {
+// FNV-1a over the bytes of some arrays.
+struct Hash {
+    std::uint64_t h = 1469598103934665603ull;
+    template <class T>
+    Hash& add(const std::vector<T>& v) {
+        const unsigned char* b = reinterpret_cast<const unsigned char*>(v.data());
+        for (std::size_t k = 0; k < v.size() * sizeof(T); ++k) h = (h ^ b[k]) * 1099511628211ull;
+        return *this;
+    }
+};
+}  // namespace
+
+std::uint64_t Scene::fingerprint() const {
+    // What the engines cache per particle when a run starts.
+    return Hash().add(particles.radius).add(particles.mass).add(particles.material).h;
+}
+
+std::uint64_t Scene::placement() const { return Hash().add(particles.pos).add(particles.radius).h; }
+
+void Scene::recheck() {
+    if (fingerprint() != fixed_)
+        throw std::logic_error("particle radii, masses or materials were changed during a run (from its until "
+                               "callback): they are fixed while a run lasts; stop the run (until returns True), "
+                               "change them, then run again");
+    setDefaultWallMasses();  // a wall switched to pressure mode
+    checkWallMotion();       // a wall given a motion
+    for (const Wall& w : walls) w.validate();
+    requirePositive("dt", dt, "µs");
+    const Effects now = deriveEffects(*this);
+    if (!effects.covers(now)) {
+        effects = effects.united(now);
+        applyEffects();
+        say("healdem: effects switched on at step " + std::to_string(step) + ": " + effects.describe());
+    }
+    checkTimeStep(*this, forceDt, {});  // the warnings were given when the run started
+}
+
+void Scene::applyEffects() {
+    if (effects.friction && !contacts.tangential) contacts.setTangential(true);  // virgin springs
+    for (WallContacts& wc : wallContacts)
+        if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
+    for (auto& e : engines) e->effectsChanged(*this);
 }
 
 void Scene::checkEngineOrder() const {
-    auto where = [&](const std::string& kind) {
+    // One step is ForceResetter -> Collider -> InteractionLoop -> BackgroundDamping ->
+    // WallController -> NewtonIntegrator (doc/engine.md "One step"); Recorders anywhere.
+    const std::string example =
+        " (e.g. [ForceResetter(), Collider(), InteractionLoop(), BackgroundDamping(), WallController(), "
+        "NewtonIntegrator()])";
+    if (engines.empty()) throw std::invalid_argument("engines: the list is empty; a run needs an engine list" + example);
+    auto count = [&](const char* kind) {
+        return std::count_if(engines.begin(), engines.end(), [&](const auto& e) { return e->name() == kind; });
+    };
+    auto where = [&](const char* kind) {
         for (std::size_t k = 0; k < engines.size(); ++k)
-            if (engines[k]->name().find(kind) != std::string::npos) return static_cast<long>(k);
+            if (engines[k]->name() == kind) return static_cast<long>(k);
         return -1L;
     };
+    for (const char* kind : {"ForceResetter", "Collider", "InteractionLoop", "BackgroundDamping", "WallController",
+                             "NewtonIntegrator"})
+        if (count(kind) > 1)
+            throw std::invalid_argument(std::string("engines: ") + std::to_string(count(kind)) + " " + kind +
+                                        "s; a step needs exactly one (each would act once more per step)");
     const long reset = where("ForceResetter"), collider = where("Collider"), loop = where("InteractionLoop"),
+               damping = where("BackgroundDamping"), controller = where("WallController"),
                newton = where("NewtonIntegrator");
-    // Each InteractionLoop plans the threads' shares of the particles: two would disagree.
-    if (std::count_if(engines.begin(), engines.end(), [](const auto& e) { return e->name() == "InteractionLoop"; }) > 1)
-        throw std::invalid_argument("engines: more than one InteractionLoop (one loop holds all the functors)");
-    auto order = [&](long a, long b, const std::string& first, const std::string& second) {
+    if (newton < 0) throw std::invalid_argument("engines: no NewtonIntegrator: nothing would move the particles" + example);
+    if (reset < 0)
+        throw std::invalid_argument("engines: no ForceResetter: forces would add up from step to step" + example);
+    if (loop >= 0 && collider < 0) throw std::invalid_argument("engines: an InteractionLoop needs a Collider before it");
+    auto order = [&](long a, long b, const std::string& first, const std::string& second, const std::string& why) {
         if (a >= 0 && b >= 0 && a > b)
-            throw std::invalid_argument("engine order: " + first + " must come before " + second);
+            throw std::invalid_argument("engine order: " + first + " must come before " + second + " (" + why + ")");
     };
-    if (loop >= 0 && reset < 0) throw std::invalid_argument("engines: an InteractionLoop needs a ForceResetter before it");
-    if (loop >= 0 && collider < 0) throw std::invalid_argument("engines: an InteractionLoop needs a collider before it");
-    order(reset, loop, "ForceResetter", "InteractionLoop");
-    order(collider, loop, "the collider", "InteractionLoop");
-    order(loop, newton, "InteractionLoop", "NewtonIntegrator");
+    order(reset, loop, "ForceResetter", "InteractionLoop", "it would erase the contact forces");
+    order(reset, damping, "ForceResetter", "BackgroundDamping", "it would erase the damping forces");
+    order(collider, loop, "the Collider", "InteractionLoop", "the loop works on the collider's pairs");
+    order(loop, newton, "InteractionLoop", "NewtonIntegrator", "the particles would move on last step's forces");
+    order(damping, newton, "BackgroundDamping", "NewtonIntegrator", "its forces would be erased unused");
+    order(loop, controller, "InteractionLoop", "WallController", "the walls would move on last step's loads");
+    for (const Wall& w : walls)
+        if (w.mode != WallMode::Fixed && controller < 0)
+            throw std::invalid_argument("engines: wall " + w.name() + " is " +
+                                        (w.mode == WallMode::Pressure ? "pressure-controlled" : "in prescribed motion") +
+                                        " but there is no WallController to move it");
+}
+
+void Scene::unstable(std::size_t i, const std::string& what) const {
+    const Particles& p = particles;
+    std::ostringstream s;
+    s.precision(6);
+    s << "the run became unstable at step " << step << " (t = " << time << " µs): particle " << i << " " << what
+      << "; its position (" << p.pos[i].transpose() << ") mm, velocity (" << p.vel[i].transpose()
+      << ") mm/µs, radius " << p.radius[i] << " mm. ";
+    const TimeStepInfo ts = estimateTimeStep(*this);
+    if (dt > ts.dtStable) {
+        s << "Likely cause: dt = " << dt << " µs is above the stability bound " << ts.dtStable << " µs set by "
+          << ts.stiffest << " (run with force_dt = True); lower dt to about " << ts.dtRecommended << " µs. ";
+    } else {
+        s << "Likely cause: a contact or wall pushed harder than dt = " << dt << " µs resolves (stability bound "
+          << ts.dtStable << " µs, set by " << ts.stiffest << "): a steep adhesive branch (large kc, kSH or "
+          << "kc_wall), a wall driven too fast or too hard, or an overlap far beyond delta*; lower dt or the load. ";
+    }
+    s << "The scene is left at this step: scene.save(path) keeps it for inspection.";
+    throw UnstableRunError(s.str());
 }
 
 void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) {
-    if (steps < 0) invalid("steps", static_cast<Real>(steps), ">= 0");
-    if (checkEvery < 1) invalid("check_every", static_cast<Real>(checkEvery), ">= 1");
+    if (steps < 0) invalid("steps", steps, ">= 0");
+    if (checkEvery < 1) invalid("check_every", checkEvery, ">= 1");
     if (running_) throw std::logic_error("Scene.run called while the scene is running (from its until callback?)");
     start();
     running_ = true;
@@ -219,6 +360,7 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
         }
         team_ = 1;
     }
+    settled = placement();  // what a run left is no placement of the user's (Scene::placedByHand)
     if (error_) std::rethrow_exception(error_);
 }
 
@@ -237,7 +379,11 @@ void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEv
             time += dt;
             ++step;
         }
-        if (poll && (s + 1) % checkEvery == 0) serial([&] { halted_ = poll(); });
+        if (poll && (s + 1) % checkEvery == 0)
+            serial([&] {
+                halted_ = poll();
+                if (!halted_) recheck();  // what Python may have changed, from the next step on
+            });
     }
 }
 

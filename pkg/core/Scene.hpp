@@ -1,9 +1,11 @@
 // Scene: particles, materials, walls, the optional periodic cell, the contact store and the
 // engine list; `run` executes the engine list step after step in C++.
 #pragma once
+#include <cstdint>
 #include <exception>
 #include <functional>
 #include <memory>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -25,6 +27,12 @@ struct WallContacts {
 struct PeriodicCell {
     bool enabled = false;
     Vector3r size = Vector3r::Zero();  // edge lengths of the axis-aligned cell, origin 0 [mm]
+};
+
+// A run that reached a state it cannot go on from (a non-finite position, a particle outside the
+// walls): raised at the step it was found, the scene left as it was at that step.
+struct UnstableRunError : std::runtime_error {
+    using std::runtime_error::runtime_error;
 };
 
 class Scene {
@@ -50,7 +58,9 @@ public:
     Vector3r boxAtForces = Vector3r::Zero();  // box edges when the last forces were computed
 
     // Add n spheres of material `mat`; positions (n×3), radii (n), optional velocities. Returns
-    // the index of the first one. Mass from the material's density, kc from the material.
+    // the index of the first one. Mass from the material's density, kc from the material. The
+    // history of every contact, wall contacts included, is kept. Arrays held by views
+    // (viewAnchor) are left to them: the scene goes on with copies.
     std::size_t addSpheres(const std::vector<Vector3r>& pos, const std::vector<Real>& radii, int mat,
                            const std::vector<Vector3r>& vel = {});
     int addMaterial(const HealMat& m);
@@ -68,10 +78,35 @@ public:
     void run(long steps, const std::function<bool()>& stop = {}, long checkEvery = 1);
 
     void validate() const;    // every check that does not depend on the engines
+    // Whether the particles were placed or moved by hand (positions, radii, count) since the last
+    // run ended. The checks of a placed configuration (virgin overlaps beyond δ*) and
+    // InteractionLoop's adopt_overlaps apply to such a configuration only, never to one a run
+    // left, so that a run split in parts gives the numbers of one whole run.
+    bool placedByHand() const { return placement() != settled; }
+    std::uint64_t placement() const;
+    std::uint64_t settled = 0;  // placement() when the last run ended (kept in state files)
+    bool running() const { return running_; }
+
+    // Python's numpy views of the particle arrays point into `particles`. A view holds the
+    // anchor this returns; while one is held, addSpheres moves the arrays the views show into it
+    // (where they stay, at the same address) and goes on with copies, so that no view ever
+    // points into freed memory. A view taken before an addSpheres thus shows the particles as
+    // they were then and no longer reaches the scene (doc/engine.md "Particles").
+    std::shared_ptr<Particles> viewAnchor();
+
+    // A run's stop with UnstableRunError: particle i `what` ("has a non-finite position"), with
+    // the step, the time, its state and the likely cause.
+    [[noreturn]] void unstable(std::size_t i, const std::string& what) const;
     std::vector<std::string> messages;  // what the last start said (effects line, warnings)
     std::function<void(const std::string&)> log;  // where messages go (Python: print)
 
     void start();  // validate, derive effects, check dt and the engine list, start engines
+    // Inside a run, after Python ran (the until callback), what it may have changed: effects it
+    // switched on (a kc raised from 0, a friction coefficient, ...) take effect from the next step
+    // (the kernel is never narrowed inside a run); a wall's new mode (its default mass, a motion
+    // schedule that must start where the wall is); dt against the stability bound. Radii,
+    // masses and materials, which the engines cache when a run starts, must not change: throws.
+    void recheck();
 
     // Inside a run: the calling thread's number, the team size (1 outside a parallel run), the
     // particles [begin, end) it owns, a barrier for the team, and `fn` run once, on thread 0,
@@ -93,10 +128,16 @@ public:
 
 private:
     void checkEngineOrder() const;
+    void checkWallMotion() const;
+    void setDefaultWallMasses();
+    std::uint64_t fingerprint() const;  // of the per-particle data engines cache at start
+    void applyEffects();  // storage (tangential history) and engines follow `effects`
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
     void shareEqually(int team);  // shares of n/team particles each
     std::string lastEffectsLine_;
+    std::weak_ptr<Particles> anchor_;
+    std::uint64_t fixed_ = 0;  // fingerprint() when the run started
     int team_ = 1;
     bool running_ = false;
     bool halted_ = false;

@@ -94,6 +94,7 @@ void saveState(const Scene& s, const std::string& path) {
         w.text("engine", e->name());
         e->save(w);
     }
+    w.integer("scene.settled", static_cast<std::int64_t>(s.settled));  // added in 0.1.1: optional
     w.writeFile(path);
 }
 
@@ -158,6 +159,8 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
         WallContacts wc;
         wc.deltaMax = r.reals("wall.history.delta_max");
         wc.xi = r.vectors("wall.history.xi");
+        if ((!wc.deltaMax.empty() && wc.deltaMax.size() != n) || (!wc.xi.empty() && wc.xi.size() != n))
+            r.fail("wall " + wl.name() + ": contact history does not match the particles");
         s.walls.push_back(wl);
         s.wallContacts.push_back(wc);
     }
@@ -168,8 +171,8 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     if (pairs.size() % 5) r.fail("contacts.pairs: expected 5 integers per pair");
     for (std::size_t k = 0; k < pairs.size(); k += 5) {
         Pair pr{static_cast<std::int32_t>(pairs[k]), static_cast<std::int32_t>(pairs[k + 1]),
-                {static_cast<std::int8_t>(pairs[k + 2]), static_cast<std::int8_t>(pairs[k + 3]),
-                 static_cast<std::int8_t>(pairs[k + 4])}};
+                {static_cast<std::int32_t>(pairs[k + 2]), static_cast<std::int32_t>(pairs[k + 3]),
+                 static_cast<std::int32_t>(pairs[k + 4])}};
         if (pr.i < 0 || pr.j <= pr.i || static_cast<std::size_t>(pr.j) >= n) r.fail("contacts.pairs: bad pair indices");
         c.pairs.push_back(pr);
     }
@@ -187,6 +190,7 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
         e->load(r);
         s.engines.push_back(e);
     }
+    if (r.next("scene.settled")) s.settled = static_cast<std::uint64_t>(r.integer("scene.settled"));
     r.expectEnd();
     s.validate();
     return sp;

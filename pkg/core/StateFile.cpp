@@ -1,6 +1,9 @@
 #include "StateFile.hpp"
 
+#include <dirent.h>
 #include <fcntl.h>
+#include <signal.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -8,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <vector>
 
 namespace healdem {
 
@@ -33,6 +37,26 @@ T get(const std::string& b, std::size_t at) {
     T v;
     std::memcpy(&v, b.data() + at, sizeof v);
     return v;
+}
+// Temporaries `path.tmp.<pid>` left by a save that was killed mid-write: those whose process is
+// gone are removed (a live process may be writing its own).
+void removeStaleTemporaries(const std::string& path) {
+    const std::size_t slash = path.rfind('/');
+    const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
+    const std::string prefix = (slash == std::string::npos ? path : path.substr(slash + 1)) + ".tmp.";
+    DIR* d = ::opendir(dir.c_str());
+    if (!d) return;
+    std::vector<std::string> stale;
+    while (const dirent* e = ::readdir(d)) {
+        const std::string name = e->d_name;
+        if (name.compare(0, prefix.size(), prefix) != 0 || name.size() == prefix.size()) continue;
+        const std::string digits = name.substr(prefix.size());
+        if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) continue;
+        const pid_t pid = static_cast<pid_t>(std::stol(digits));
+        if (pid != ::getpid() && ::kill(pid, 0) != 0 && errno == ESRCH) stale.push_back(dir + "/" + name);
+    }
+    ::closedir(d);
+    for (const std::string& f : stale) ::unlink(f.c_str());
 }
 }  // namespace
 
@@ -61,6 +85,7 @@ void StateWriter::writeFile(const std::string& path) const {
     out += buf_;
     put<std::uint64_t>(out, fnv1a(out.data(), out.size()));
 
+    removeStaleTemporaries(path);
     const std::string tmp = path + ".tmp." + std::to_string(::getpid());
     auto sysFail = [&](const std::string& what) {
         const std::string msg = "cannot write state file " + path + ": " + what + ": " + std::strerror(errno);
@@ -94,6 +119,10 @@ void StateReader::fail(const std::string& what) const {
 }
 
 StateReader::StateReader(const std::string& path) : path_(path) {
+    struct stat st;
+    if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+        throw std::runtime_error("state file " + path + ": is a directory, not a state file (give the path of a "
+                                 "file written by Scene.save)");
     std::ifstream in(path, std::ios::binary);
     if (!in) throw std::runtime_error("state file " + path + ": cannot open: " + std::strerror(errno));
     std::ostringstream ss;
@@ -180,6 +209,12 @@ std::vector<Vector3r> StateReader::vectors(const std::string& name) {
     std::vector<Vector3r> out(v.size() / 3);
     for (std::size_t k = 0; k < out.size(); ++k) out[k] = Vector3r(v[3 * k], v[3 * k + 1], v[3 * k + 2]);
     return out;
+}
+
+bool StateReader::next(const std::string& name) const {
+    if (pos_ + 2 > end_) return false;
+    const auto len = get<std::uint16_t>(buf_, pos_);
+    return pos_ + 2 + len <= end_ && buf_.compare(pos_ + 2, len, name) == 0 && len == name.size();
 }
 
 void StateReader::expectEnd() {

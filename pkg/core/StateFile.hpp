@@ -48,6 +48,7 @@ public:
     std::vector<std::int64_t> integers(const std::string& name);
     std::vector<std::uint8_t> bytes(const std::string& name);
     std::vector<Vector3r> vectors(const std::string& name);
+    bool next(const std::string& name) const;  // whether the next field is `name` (optional fields)
     void expectEnd();
     const std::string& path() const { return path_; }
     [[noreturn]] void fail(const std::string& what) const;

@@ -14,8 +14,8 @@ public:
 
     std::string name() const override { return "BackgroundDamping"; }
     void validate() const {
-        requireNonNegative("BackgroundDamping.gamma_b", gammaB);
-        requireNonNegative("BackgroundDamping.gamma_br", gammaBr);
+        requireNonNegative("BackgroundDamping.gamma_b", gammaB, "mg/µs");
+        requireNonNegative("BackgroundDamping.gamma_br", gammaBr, "mg/µs");
     }
     void declare(Effects& fx) const override { fx.backgroundDamping = gammaB > 0 || gammaBr > 0; }
     void start(Scene&) override { validate(); }

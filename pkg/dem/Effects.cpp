@@ -1,5 +1,6 @@
 #include "Effects.hpp"
 
+#include <algorithm>
 #include <vector>
 
 #include "../core/Scene.hpp"
@@ -18,6 +19,24 @@ std::string Effects::describe() const {
     add(backgroundDamping, "background-damping");
     add(rotation, "rotation");
     return s.empty() ? "none" : s;
+}
+
+bool Effects::covers(const Effects& o) const {
+    return (adhesion || !o.adhesion) && (friction || !o.friction) && (normalViscosity || !o.normalViscosity) &&
+           (tangentialViscosity || !o.tangentialViscosity) && (backgroundDamping || !o.backgroundDamping) &&
+           (rotation || !o.rotation) && kcReachable >= o.kcReachable;
+}
+
+Effects Effects::united(const Effects& o) const {
+    Effects u;
+    u.adhesion = adhesion || o.adhesion;
+    u.friction = friction || o.friction;
+    u.normalViscosity = normalViscosity || o.normalViscosity;
+    u.tangentialViscosity = tangentialViscosity || o.tangentialViscosity;
+    u.backgroundDamping = backgroundDamping || o.backgroundDamping;
+    u.rotation = rotation || o.rotation;
+    u.kcReachable = std::max(kcReachable, o.kcReachable);
+    return u;
 }
 
 Effects deriveEffects(const Scene& scene) {

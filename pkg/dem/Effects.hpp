@@ -19,6 +19,8 @@ struct Effects {
     Real kcReachable = 0;              // largest kc an engine can give a particle (healing: kSH)
 
     std::string describe() const;  // "adhesion friction ... rotation" or "none"
+    bool covers(const Effects& o) const;    // every effect of o is on here (and kcReachable >= o's)
+    Effects united(const Effects& o) const; // the effects of both
 };
 
 // Effects of the scene's particles, walls and engines (engines add theirs via Engine::declare).

@@ -34,6 +34,7 @@ void Collider::load(StateReader& r) {
     refPos_ = r.vectors("collider.reference_positions");
     rebuilds_ = r.integer("collider.rebuilds");
     sinceBuild_ = r.integer("collider.since_build");
+    builtSkin_ = skin;  // the skin of the saved list (a skin set after its build acts from the next)
     lanes_.clear();
 }
 

@@ -301,8 +301,11 @@ void InteractionLoop::start(Scene& scene) {
     wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
     refreshPairConstants(scene);
     planTeam_ = 0;  // plan the threads' shares afresh in the first step
-    checkInitialOverlaps(scene);
+    if (scene.placedByHand()) checkInitialOverlaps(scene);
+    effectsChanged(scene);
+}
 
+void InteractionLoop::effectsChanged(Scene& scene) {
     const Effects& fx = scene.effects;
     // One instantiation per effect set (adhesion, friction, normal and tangential viscosity).
     using Table = Kernel[2][2][2][2];
@@ -352,14 +355,21 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
         const Pair& pr = c.pairs[k];
         Vector3r rij;
         if (!pairTouches(v, k, p.pos[pr.i], p.pos[pr.j], rij)) continue;
-        const Real delta = p.radius[pr.i] + p.radius[pr.j] - rij.norm();
+        const Real distance = rij.norm();
+        if (!(distance > 0)) {
+            std::ostringstream s;
+            s << "particles " << pr.i << " and " << pr.j << " have coincident centres (distance 0): they have no "
+              << "contact normal and would never interact; place them apart";
+            throw std::invalid_argument(s.str());
+        }
+        const Real delta = p.radius[pr.i] + p.radius[pr.j] - distance;
         const Real deltaStar = pairDeltaStar_[k];
         if (adoptOverlaps && delta > 0) {
             c.deltaMax[k] = std::min(delta, deltaStar);
         } else if (delta > deltaStar) {
             std::ostringstream s;
             s.precision(6);
-            s << "particles " << pr.i << " and " << pr.j << " overlap by " << delta << " > delta* = " << deltaStar
+            s << "particles " << pr.i << " and " << pr.j << " overlap by " << delta << " mm > delta* = " << deltaStar << " mm"
               << " without contact history: place them apart (overlap below delta*), or start such overlaps"
               << " as contacts loaded to delta* with InteractionLoop(adopt_overlaps=True)";
             throw std::invalid_argument(s.str());
@@ -376,8 +386,8 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
             } else if (delta > deltaStar) {
                 std::ostringstream s;
                 s.precision(6);
-                s << "particle " << i << " overlaps wall " << wall.name() << " by " << delta << " > delta* = "
-                  << deltaStar << " without contact history: move it inside (or use adopt_overlaps=True)";
+                s << "particle " << i << " overlaps wall " << wall.name() << " by " << delta << " mm > delta* = "
+                  << deltaStar << " mm without contact history: move it inside (or use adopt_overlaps=True)";
                 throw std::invalid_argument(s.str());
             }
         }

@@ -54,14 +54,16 @@ class InteractionLoop : public Engine {
 public:
     bool generalKernel = false;  // run the all-effects kernel whatever the scene has (for tests)
     bool wallGeometry = true;    // an Ig2_Wall_Sphere_ScGeom functor was given (needed with walls)
-    // A virgin contact overlapping by more than δ* when a run starts is refused (a placement
-    // error) unless this is set: then every virgin overlap becomes a contact loaded to
-    // δmax = min(δ, δ*), e.g. for a packing made by another code.
+    // A virgin contact overlapping by more than δ* in a configuration placed by hand
+    // (Scene::placedByHand) is refused when a run starts (a placement error) unless this is set:
+    // then every virgin overlap of it becomes a contact loaded to δmax = min(δ, δ*), e.g. for a
+    // packing made by another code. Contacts a run makes always start virgin.
     bool adoptOverlaps = false;
 
     std::string name() const override { return "InteractionLoop"; }
     bool shared() const override { return true; }
     void start(Scene& scene) override;
+    void effectsChanged(Scene& scene) override;  // the kernel for the scene's (new) effect set
     void action(Scene& scene) override { (this->*kernel_)(scene); }
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;

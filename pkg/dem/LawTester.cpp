@@ -37,8 +37,8 @@ LawTester::LawTester(const HealMat& mi, const HealMat& mj, Real radiusI, Real ra
     : matI_(mi), matJ_(mj), aI_(radiusI), aJ_(radiusJ) {
     mi.validate();
     mj.validate();
-    requirePositive("radius_i", radiusI);
-    requirePositive("radius_j", radiusJ);
+    requirePositive("radius_i", radiusI, "mm");
+    requirePositive("radius_j", radiusJ, "mm");
     massJ_ = sphereMass(mj, aJ_);
     inertiaJ_ = Real(0.4) * massJ_ * aJ_ * aJ_;
     kcJ_ = mj.kc;
@@ -49,12 +49,12 @@ LawTester::LawTester(const HealMat& mi, const Wall& wall, Real radiusI, Real dt)
     : matI_(mi), matJ_(mi), wall_(wall), aI_(radiusI) {
     mi.validate();
     wall.validate();
-    requirePositive("radius_i", radiusI);
+    requirePositive("radius_i", radiusI, "mm");
     init(dt);
 }
 
 void LawTester::init(Real dt) {
-    requirePositive("dt", dt);
+    requirePositive("dt", dt, "µs");
     dt_ = dt;
     massI_ = sphereMass(matI_, aI_);
     inertiaI_ = Real(0.4) * massI_ * aI_ * aI_;  // I = 2/5 m a²
@@ -73,13 +73,13 @@ void LawTester::reset() {
 }
 
 void LawTester::setKcI(Real kc) {
-    requireNonNegative("kc_i", kc);
+    requireNonNegative("kc_i", kc, "mg/µs²");
     kcI_ = kc;
 }
 
 void LawTester::setKcJ(Real kc) {
     if (hasWall()) throw std::invalid_argument("kc_j: the partner is a wall; set wall.kc instead");
-    requireNonNegative("kc_j", kc);
+    requireNonNegative("kc_j", kc, "mg/µs²");
     kcJ_ = kc;
 }
 
@@ -162,11 +162,11 @@ LawRecord LawTester::drive(const std::vector<Vector3r>& relPos, const std::vecto
 
 LawRecord LawTester::collide(const Vector3r& vRel, const Vector3r& omegaI, const Vector3r& omegaJ,
                              Real gap, long maxSteps) {
-    requireFinite("v_rel", vRel);
-    requireFinite("omega_i", omegaI);
-    requireFinite("omega_j", omegaJ);
-    requireNonNegative("gap", gap);
-    if (maxSteps < 1) invalid("max_steps", static_cast<Real>(maxSteps), ">= 1");
+    requireFinite("v_rel", vRel, "mm/µs");
+    requireFinite("omega_i", omegaI, "1/µs");
+    requireFinite("omega_j", omegaJ, "1/µs");
+    requireNonNegative("gap", gap, "mm");
+    if (maxSteps < 1) invalid("max_steps", maxSteps, ">= 1");
     if (wall_ && omegaJ.squaredNorm() > 0) throw std::invalid_argument("omega_j: a wall does not rotate; pass zero");
 
     checkDt();

@@ -69,14 +69,24 @@ void checkTimeStep(Real dt, const TimeStepInfo& info, bool force, const std::fun
     if (dt <= info.dtStable) return;
     std::ostringstream s;
     s.precision(4);
-    s << "dt = " << dt << " is above the stability bound " << info.dtStable << " set by " << info.stiffest
-      << " (tc = " << info.tc << ", recommended dt = " << info.dtRecommended << ")";
+    s << "dt = " << dt << " µs is above the stability bound " << info.dtStable << " µs set by " << info.stiffest
+      << " (tc = " << info.tc << " µs, recommended dt = " << info.dtRecommended << " µs)";
     if (!force) throw std::invalid_argument(s.str() + "; lower dt" + (howToForce.empty() ? "" : " or " + howToForce));
     if (warn) warn("WARNING: " + s.str() + "; running anyway because it was forced");
 }
 
 void checkTimeStep(const Scene& scene, bool force, const std::function<void(const std::string&)>& warn) {
-    checkTimeStep(scene.dt, estimateTimeStep(scene), force, warn, "set force_dt = True to run anyway");
+    const TimeStepInfo info = estimateTimeStep(scene);
+    checkTimeStep(scene.dt, info, force, warn, "set force_dt = True to run anyway");
+    if (warn && scene.dt <= info.dtStable && scene.dt > kCoarseDtFactor * info.dtRecommended) {
+        std::ostringstream s;
+        s.precision(4);
+        s << "WARNING: dt = " << scene.dt << " µs is " << scene.dt / info.dtRecommended
+          << " times the recommended " << info.dtRecommended << " µs (tc/100, tc = " << info.tc << " µs, set by "
+          << info.stiffest << "): stable, but a contact lasts only " << info.tc / scene.dt
+          << " steps, so forces and energies are poorly resolved";
+        warn(s.str());
+    }
 }
 
 }  // namespace healdem

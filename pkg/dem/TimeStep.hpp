@@ -30,11 +30,15 @@ struct TimeStepInfo {
     std::vector<Oscillator> branches;
 };
 
+// A dt above this many times the recommended one (but below the bound) gets a warning.
+constexpr Real kCoarseDtFactor = 5;
+
 TimeStepInfo estimateTimeStep(std::vector<Oscillator> branches);
 TimeStepInfo estimateTimeStep(const Scene& scene);
 
 // Throws std::invalid_argument if dt > dtStable unless `force` (then `warn` gets the message);
-// `howToForce`, if not empty, tells the user how to force it.
+// `howToForce`, if not empty, tells the user how to force it. The scene's version also warns for
+// a dt above kCoarseDtFactor times the recommended one; an empty `warn` silences both warnings.
 void checkTimeStep(Real dt, const TimeStepInfo& info, bool force, const std::function<void(const std::string&)>& warn,
                    const std::string& howToForce = "");
 void checkTimeStep(const Scene& scene, bool force, const std::function<void(const std::string&)>& warn);

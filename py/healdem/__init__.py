@@ -2,7 +2,7 @@
 
 Units throughout: length mm, mass mg, time µs (force 1e3 N, stiffness 1e6 N/m, stress 1e9 Pa).
 """
-from . import scene as _scene  # noqa: F401  (attaches Scene.run and Recorder.frame)
+from . import scene as _scene  # noqa: F401  (attaches Scene.run, Scene.engines and Recorder.frame)
 from ._healdem import (
     STATE_FORMAT_VERSION,
     BackgroundDamping,
@@ -21,6 +21,7 @@ from ._healdem import (
     Recorder,
     Scene,
     Schedule,
+    UnstableRunError,
     Wall,
     WallController,
     WallMode,
@@ -33,5 +34,5 @@ __all__ = [
     "BackgroundDamping", "Branch", "Collider", "Engine", "ForceResetter", "HealMat", "HealPhys",
     "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom", "InteractionLoop", "Ip2_HealMat_HealMat_HealPhys",
     "Law2_ScGeom_HealPhys_Luding", "LawTester", "NewtonIntegrator", "Recorder", "STATE_FORMAT_VERSION", "Scene",
-    "Schedule", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",
+    "Schedule", "UnstableRunError", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",
 ]

@@ -55,7 +55,7 @@ TEST(Validation, EveryInvalidMaterialParameterIsRefused) {
             HealMat m;
             m.*c.field = v;
             std::ostringstream shown;
-            shown.precision(17);
+            shown.precision(6);  // messages print six significant digits
             shown << v;
             // k2 <= k1 is reported on k1, the parameter whose range it bounds.
             const std::string name = (c.field == &HealMat::k2 && v > 0 && std::isfinite(v)) ? "k1" : c.name;

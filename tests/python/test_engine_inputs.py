@@ -28,7 +28,7 @@ def test_empty_scene_is_refused():
 def test_two_interaction_loops_are_refused():
     s = two_spheres(0.0101)
     s.engines = s.engines[:3] + [healdem.InteractionLoop()] + s.engines[3:]
-    with pytest.raises(ValueError, match="more than one InteractionLoop"):
+    with pytest.raises(ValueError, match="2 InteractionLoops; a step needs exactly one"):
         s.run(1)
 
 
@@ -47,11 +47,11 @@ def test_nan_position_is_refused_by_index():
     s = lattice_in_box(2)
     s.engines = engines()
     s.pos[3, 1] = np.nan
-    with pytest.raises(ValueError, match=r"pos\[3\]\[1\] = nan is invalid"):
+    with pytest.raises(ValueError, match=r"pos\[3\]\[1\] = nan mm is invalid"):
         s.run(1)
     with pytest.raises(ValueError, match=r"positions\[0\]\[2\] = inf"):
         s.add_spheres([[0, 0, np.inf]], [0.005])
-    with pytest.raises(ValueError, match=r"radii\[1\] = -0.001 is invalid: must be > 0"):
+    with pytest.raises(ValueError, match=r"radii\[1\] = -0.001 mm is invalid: must be > 0"):
         s.add_spheres([[0, 0, 0.01], [0, 0.01, 0.01]], [0.005, -0.001])
 
 
@@ -66,7 +66,7 @@ def test_particle_outside_the_walls_is_refused():
 def test_overlap_beyond_delta_star_is_refused_unless_adopted():
     delta_star = 2 * 0.05 * 0.005  # k2/(k2-k1) φf a12
     s = two_spheres(0.010 - 2 * delta_star)
-    with pytest.raises(ValueError, match=r"particles 0 and 1 overlap by 0.001 > delta\* = 0.0005"):
+    with pytest.raises(ValueError, match=r"particles 0 and 1 overlap by 0.001 mm > delta\* = 0.0005 mm"):
         s.run(1)
     fine = two_spheres(0.010 - 0.5 * delta_star)
     fine.run(1)

@@ -108,7 +108,7 @@ def test_non_numbers_are_type_errors_naming_the_attribute():
 
 def test_time_step_above_the_stability_bound_is_refused():
     mat = healdem.HealMat()
-    with pytest.raises(ValueError, match=r"dt = 0.001 is above the stability bound .* set by k2"):
+    with pytest.raises(ValueError, match=r"dt = 0.001 µs is above the stability bound .* µs set by k2"):
         healdem.LawTester(mat, mat, dt=1e-3)
     t = healdem.LawTester(mat, mat, dt=2e-5)  # fine for k2 ...
     t.kc_i = t.kc_j = 1e4  # ... not for a very strong adhesive branch

@@ -53,15 +53,18 @@ void Collider::action(Scene& scene) {
         all.lo = all.lo.cwiseMin(w.lo);
         all.hi = all.hi.cwiseMax(w.hi);
     }
-    bool sane = std::isfinite(all.sum);
-    for (const Wall& w : scene.walls)  // every centre strictly inside every wall
+    const bool stale = all.moved2 > builtSkin_ * builtSkin_ / 4;
+    // Unstable: a non-finite position, a centre on or outside a wall, or a particle that moved
+    // more than half the skin in one step (the list was built a step ago): then two particles
+    // may have come into contact unlisted, and no later step can be trusted.
+    bool sane = std::isfinite(all.sum) && !(stale && me.since == 1);
+    for (const Wall& w : scene.walls)
         sane = sane && (w.side < 0 ? all.lo[w.axis] > w.position : all.hi[w.axis] < w.position);
     if (!sane) {
         scene.serial([&] { reportUnstable(scene); });
         return;
     }
-    if (all.moved2 > builtSkin_ * builtSkin_ / 4 || (rebuildEvery > 0 && me.since >= rebuildEvery))
-        scene.serial([&] { build(scene); });
+    if (stale || (rebuildEvery > 0 && me.since >= rebuildEvery)) scene.serial([&] { build(scene); });
 }
 
 template <bool box>
@@ -90,7 +93,12 @@ void Collider::reportUnstable(const Scene& scene) const {
             if (!((p.pos[i][w.axis] - w.position) * w.inwardSign() > 0))
                 scene.unstable(i, "has crossed wall " + w.name() + " (at " + withUnit(w.position, "mm") +
                                       ", moving at " + withUnit(w.velocity, "mm/µs") + ")");
-    throw std::logic_error("Collider: the run was found unstable but no particle is at fault");
+    std::size_t far = 0;
+    for (std::size_t i = 1; i < p.size(); ++i)
+        if ((p.pos[i] - refPos_[i]).squaredNorm() > (p.pos[far] - refPos_[far]).squaredNorm()) far = i;
+    scene.unstable(far, "moved " + withUnit((p.pos[far] - refPos_[far]).norm(), "mm") +
+                            " in one step, more than half the Verlet skin (" + withUnit(builtSkin_ / 2, "mm") +
+                            "), so contacts may have been missed (if that speed is meant, enlarge Collider.skin)");
 }
 
 bool Collider::needsRebuild(const Scene& scene) const {

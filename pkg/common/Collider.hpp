@@ -5,7 +5,8 @@
 // Cost: linear in N for a build (counting sort into cells), linear for the displacement check.
 //
 // The displacement check, which reads every position every step, also watches the run: a
-// non-finite position or a centre outside a wall stops it at once (Scene::unstable), before the
+// non-finite position, a centre outside a wall, or a particle that moved more than half the skin
+// in one step (contacts may have been missed) stops it at once (Scene::unstable), before the
 // step's forces are computed from it. Non-finite forces and velocities reach the positions within
 // the step they arise (leapfrog), so they are caught at the next step.
 #pragma once

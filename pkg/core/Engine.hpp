@@ -18,8 +18,9 @@ public:
     virtual void declare(Effects&) const {}
     // Called when a run starts (after the scene has been validated): derive what the step needs.
     virtual void start(Scene&) {}
-    // Called inside a run (in a serial part) when effects were switched on (Scene::refreshEffects).
-    virtual void effectsChanged(Scene&) {}
+    // Called inside a run, in a serial part, after Python ran (Scene::recheck): take up what it
+    // may have changed (the effect set, wall constants).
+    virtual void recheck(Scene&) {}
     virtual void action(Scene& scene) = 0;
     // Threads: with several, Scene::run keeps one parallel region for the whole run. A shared
     // engine's action is called on every thread and works on the particles that thread owns

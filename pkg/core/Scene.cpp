@@ -250,21 +250,18 @@ void Scene::recheck() {
     setDefaultWallMasses();  // a wall switched to pressure mode
     checkWallMotion();       // a wall given a motion
     for (const Wall& w : walls) w.validate();
+    for (std::size_t i = 0; i < particles.size(); ++i) requireNonNegativeAt("kc", i, particles.kc[i], "mg/µs²");
     requirePositive("dt", dt, "µs");
     const Effects now = deriveEffects(*this);
     if (!effects.covers(now)) {
         effects = effects.united(now);
-        applyEffects();
+        if (effects.friction && !contacts.tangential) contacts.setTangential(true);  // virgin springs
+        for (WallContacts& wc : wallContacts)
+            if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
         say("healdem: effects switched on at step " + std::to_string(step) + ": " + effects.describe());
     }
     checkTimeStep(*this, forceDt, {});  // the warnings were given when the run started
-}
-
-void Scene::applyEffects() {
-    if (effects.friction && !contacts.tangential) contacts.setTangential(true);  // virgin springs
-    for (WallContacts& wc : wallContacts)
-        if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
-    for (auto& e : engines) e->effectsChanged(*this);
+    for (auto& e : engines) e->recheck(*this);
 }
 
 void Scene::checkEngineOrder() const {

@@ -131,7 +131,6 @@ private:
     void checkWallMotion() const;
     void setDefaultWallMasses();
     std::uint64_t fingerprint() const;  // of the per-particle data engines cache at start
-    void applyEffects();  // storage (tangential history) and engines follow `effects`
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
     void shareEqually(int team);  // shares of n/team particles each

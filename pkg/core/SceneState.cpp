@@ -192,7 +192,8 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     }
     if (r.next("scene.settled")) s.settled = static_cast<std::uint64_t>(r.integer("scene.settled"));
     r.expectEnd();
-    s.validate();
+    // Not validated here: the state of a run stopped as unstable must load for inspection; every
+    // run validates the scene when it starts.
     return sp;
 }
 

@@ -294,18 +294,18 @@ void InteractionLoop::start(Scene& scene) {
     for (std::size_t a = 0; a < nMat_; ++a)
         for (std::size_t b = 0; b < nMat_; ++b)
             unitPhys_[a * nMat_ + b] = Ip2_HealMat_HealMat_HealPhys::go(scene.materials[a], scene.materials[b], 1);
+    wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
+    refreshPairConstants(scene);
+    planTeam_ = 0;  // plan the threads' shares afresh in the first step
+    recheck(scene);
+    if (scene.placedByHand()) checkInitialOverlaps(scene);
+}
+
+void InteractionLoop::recheck(Scene& scene) {
     unitWallPhys_.resize(scene.walls.size() * nMat_);
     for (std::size_t w = 0; w < scene.walls.size(); ++w)
         for (std::size_t a = 0; a < nMat_; ++a)
             unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(scene.materials[a], scene.walls[w], 1);
-    wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
-    refreshPairConstants(scene);
-    planTeam_ = 0;  // plan the threads' shares afresh in the first step
-    if (scene.placedByHand()) checkInitialOverlaps(scene);
-    effectsChanged(scene);
-}
-
-void InteractionLoop::effectsChanged(Scene& scene) {
     const Effects& fx = scene.effects;
     // One instantiation per effect set (adhesion, friction, normal and tangential viscosity).
     using Table = Kernel[2][2][2][2];

@@ -63,7 +63,8 @@ public:
     std::string name() const override { return "InteractionLoop"; }
     bool shared() const override { return true; }
     void start(Scene& scene) override;
-    void effectsChanged(Scene& scene) override;  // the kernel for the scene's (new) effect set
+    // The wall constants (μ_wall may have changed) and the kernel of the scene's effect set.
+    void recheck(Scene& scene) override;
     void action(Scene& scene) override { (this->*kernel_)(scene); }
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;

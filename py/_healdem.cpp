@@ -146,9 +146,10 @@ kc: wall adhesion [mg/µs²], used unmixed as the contact's k'c.)doc");
     validatedField<Wall>(wall, "velocity", &Wall::velocity, "plane velocity along axis [mm/µs]");
     validatedField<Wall>(wall, "mu", &Wall::mu, "wall friction μ_wall [-], >= 0");
     validatedField<Wall>(wall, "kc", &Wall::kc, "wall adhesion kc_wall [mg/µs²], >= 0");
-    wall.def_readonly("axis", &Wall::axis).def_readonly("side", &Wall::side);
+    wall.def_readonly("axis", &Wall::axis, "0, 1, 2 for x, y, z [-]")
+        .def_readonly("side", &Wall::side, "-1: the minus wall (pushes towards +axis), +1: the plus wall [-]");
     wall.def_property_readonly("name", &Wall::name, "'x-', 'x+', ..., 'z+'");
-    wall.def_property_readonly("inward_normal", &Wall::inwardNormal);
+    wall.def_property_readonly("inward_normal", &Wall::inwardNormal, "unit normal into the sample [-]");
     wall.def("__repr__", [](const Wall& w) {
         return "Wall('" + w.name() + "', position=" + num(w.position) +
                ", velocity=" + num(w.velocity) +
@@ -156,12 +157,12 @@ kc: wall adhesion [mg/µs²], used unmixed as the contact's k'c.)doc");
     });
 
     py::class_<HealPhys>(m, "HealPhys", "Constants of one contact, made by the Ip2 functor when it starts.")
-        .def_readonly("k1", &HealPhys::k1)
-        .def_readonly("k2", &HealPhys::k2)
-        .def_readonly("kt", &HealPhys::kt)
-        .def_readonly("gamma_n", &HealPhys::gamma_n)
-        .def_readonly("gamma_t", &HealPhys::gamma_t)
-        .def_readonly("mu", &HealPhys::mu)
+        .def_readonly("k1", &HealPhys::k1, "virgin loading stiffness [mg/µs²]")
+        .def_readonly("k2", &HealPhys::k2, "un/reloading stiffness [mg/µs²]")
+        .def_readonly("kt", &HealPhys::kt, "tangential stiffness [mg/µs²]")
+        .def_readonly("gamma_n", &HealPhys::gamma_n, "normal viscosity [mg/µs]")
+        .def_readonly("gamma_t", &HealPhys::gamma_t, "tangential viscosity [mg/µs]")
+        .def_readonly("mu", &HealPhys::mu, "Coulomb friction coefficient [-]")
         .def_readonly("delta_f", &HealPhys::deltaF, "δf = φf a12 [mm]")
         .def_readonly("delta_star", &HealPhys::deltaStar, "δ* = k2 δf/(k2 - k1) [mm]");
 

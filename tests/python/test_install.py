@@ -24,6 +24,7 @@ def installed_module_path():
     return pathlib.Path(out.stdout.strip())
 
 
+@pytest.mark.skipif("HEALDEM_BUILD_DIR" in os.environ, reason="tests run against another build than the installed one")
 def test_debian_python_imports_the_freshly_installed_package():
     installed = installed_module_path().parent
     assert "dist-packages" in str(installed)

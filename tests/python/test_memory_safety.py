@@ -118,21 +118,27 @@ def test_random_sequences_of_public_calls(tmp_path):
             done["steps"] += steps
 
         def touch_views(s):
-            v = getattr(s, str(rng.choice(["pos", "vel", "angvel", "force", "torque", "radius", "mass", "kc",
-                                           "healed", "material"])))
-            views.append(v)
-            old = views[int(rng.integers(len(views)))]
+            name = str(rng.choice(["pos", "vel", "angvel", "force", "torque", "radius", "mass", "kc", "healed",
+                                   "material"]))
+            views.append((s, s.n, getattr(s, name)))
+            scene, n, old = views[int(rng.integers(len(views)))]
             if old.size:
                 flat = old.reshape(-1)
                 k = int(rng.integers(flat.size))
-                flat[k] = flat[k]               # a write into a possibly detached view
+                if scene is s and n == s.n:
+                    flat[k] = flat[k]           # a live view: leave the scene valid
+                else:
+                    flat[k] = 7                 # a view of another scene, or held across add_spheres
             if s.n and rng.random() < 0.3:
                 s.vel[int(rng.integers(s.n))] *= 0.5
             for name in ("contact_pairs", "contact_delta_max", "contact_xi"):
-                a = getattr(s, name)
-                views.append(a)
-                if a.size:
-                    float(a.reshape(-1)[-1])
+                views.append((None, 0, getattr(s, name)))
+            for scene, n, a in views[-30:]:
+                if scene is None and a.size:
+                    try:
+                        a.reshape(-1)[-1] = 7   # a contact snapshot: read-only
+                    except ValueError:
+                        pass
 
         def save_load(s):
             path = "state.hdem"

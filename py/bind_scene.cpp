@@ -115,9 +115,13 @@ py::dict timeStepDict(const TimeStepInfo& t) {
     d["dt_stable"] = t.dtStable;
     d["dt_recommended"] = t.dtRecommended;
     d["stiffest"] = t.stiffest;
+    d["growth_time"] = t.growthTime;
+    d["steepest"] = t.steepest;
     py::list branches;
-    for (const Oscillator& o : t.branches) branches.append(py::dict(py::arg("what") = o.what, py::arg("k") = o.k,
-                                                                  py::arg("m12") = o.m12, py::arg("gamma") = o.gamma));
+    static const char* kinds[] = {"normal", "tangential", "damping", "adhesive"};
+    for (const Oscillator& o : t.branches)
+        branches.append(py::dict(py::arg("what") = o.what, py::arg("kind") = kinds[static_cast<int>(o.kind)],
+                                 py::arg("k") = o.k, py::arg("m12") = o.m12, py::arg("gamma") = o.gamma));
     d["branches"] = branches;
     return d;
 }
@@ -361,12 +365,19 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
             },
             "the engine list as a plain list (scene.engines is its live, editable form)")
         .def_property(
-            "dt", [](const Scene& s) { return s.dt; },
+            "dt",
+            [](Scene& s) {
+                if (s.dt > 0 || s.particles.size() == 0) return s.dt;
+                if (!s.running()) s.effects = deriveEffects(s);
+                return estimateTimeStep(s).dtRecommended;
+            },
             [](Scene& s, Real dt) {
-                requirePositive("dt", dt, "µs");
+                requireDt(dt);
                 s.dt = dt;
             },
-            "time step Δt [µs], > 0; checked against the stability bound when a run starts")
+            "time step Δt [µs], > 0; until set, the recommended dt of the scene as it is (tc/100, "
+            "scene.time_step()), fixed when the first run starts; 0 asks for it again. Checked against the "
+            "stability bound when a run starts")
         .def_readonly("time", &Scene::time, "simulated time [µs]")
         .def_readonly("step", &Scene::step, "steps run so far [-]")
         .def_property(

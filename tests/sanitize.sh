@@ -18,5 +18,8 @@ export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 # Python itself is not instrumented and keeps memory until exit: leaks are not ours to report.
 export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1
 ctest --test-dir "$build" --output-on-failure
-HEALDEM_BUILD_DIR="$PWD/$build" LD_PRELOAD="$(g++ -print-file-name=libasan.so)" \
+# The ASan runtime first, and libstdc++ with it: ASan finds the C++ runtime's __cxa_throw when it
+# starts, and Python itself does not load libstdc++.
+HEALDEM_BUILD_DIR="$PWD/$build" \
+  LD_PRELOAD="$(g++ -print-file-name=libasan.so) $(g++ -print-file-name=libstdc++.so)" \
   /usr/bin/python3 -m pytest -q -p no:cacheprovider tests/python

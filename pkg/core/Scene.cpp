@@ -129,7 +129,7 @@ Real Scene::boxLength(int axis) const {
 
 void Scene::validate() const {
     if (particles.size() == 0) throw std::invalid_argument("empty scene: add spheres before running");
-    requirePositive("dt", dt, "µs");
+    requireDt(dt);
     requireFinite("time", time, "µs");
     if (threads < 1) invalid("threads", threads, ">= 1");
     for (const HealMat& m : materials) m.validate();
@@ -178,6 +178,10 @@ void Scene::start() {
     messages.clear();
     validate();
     effects = deriveEffects(*this);
+    if (dt == 0) {  // the scene's own: fixed now, for every later run
+        dt = estimateTimeStep(*this).dtRecommended;
+        say("healdem: dt = " + withUnit(dt, "µs") + " (the recommended dt: tc/100 of the lightest sphere pair)");
+    }
     if (contacts.tangential != effects.friction) contacts.setTangential(effects.friction);
     wallContacts.resize(walls.size());
     for (WallContacts& wc : wallContacts) {
@@ -251,7 +255,8 @@ void Scene::recheck() {
     checkWallMotion();       // a wall given a motion
     for (const Wall& w : walls) w.validate();
     for (std::size_t i = 0; i < particles.size(); ++i) requireNonNegativeAt("kc", i, particles.kc[i], "mg/µs²");
-    requirePositive("dt", dt, "µs");
+    requireDt(dt);
+    if (dt == 0) dt = estimateTimeStep(*this).dtRecommended;
     const Effects now = deriveEffects(*this);
     if (!effects.covers(now)) {
         effects = effects.united(now);

@@ -49,7 +49,7 @@ public:
     ContactStore contacts;
     std::vector<std::shared_ptr<Engine>> engines;
 
-    Real dt = 5e-6;     // [µs]
+    Real dt = 0;        // [µs]; 0: the recommended dt (TimeStep.hpp), fixed when the next run starts
     Real time = 0;      // [µs]
     long step = 0;
     int threads = 1;

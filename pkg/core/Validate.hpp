@@ -56,6 +56,12 @@ inline void requireFinite(const std::string& name, const Vector3r& v, const std:
     for (int k = 0; k < 3; ++k) requireFinite(name + "[" + std::to_string(k) + "]", v[k], unit);
 }
 
+// The time step: > 0, or 0 for the scene's recommended one (fixed when the next run starts).
+inline void requireDt(Real dt) {
+    if (!(dt >= 0 && std::isfinite(dt)))
+        invalid("dt", dt, "> 0 (or 0: the recommended dt, fixed when the next run starts)", "µs");
+}
+
 // Checks of row k of an array named `what` ("pos[3]" in messages); the name is only built for an
 // offender, so a check over every particle costs no string work.
 inline bool isFinite(const Vector3r& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }

@@ -44,7 +44,8 @@ Effects deriveEffects(const Scene& scene) {
     const Particles& p = scene.particles;
     std::vector<bool> used(scene.materials.size(), false);
     for (std::size_t i = 0; i < p.size(); ++i) {
-        used[p.material[i]] = true;
+        const std::int32_t m = p.material[i];
+        if (m >= 0 && static_cast<std::size_t>(m) < used.size()) used[m] = true;  // validated when a run starts
         if (p.kc[i] > 0) fx.adhesion = true;
     }
     bool anyKt = false, anyMu = false, anyGammaT = false;

@@ -101,9 +101,12 @@ Vector3r LawTester::relativeVelocity() const {
 void LawTester::checkDt() const {
     const Real m12 = wall_ ? massI_ : massI_ * massJ_ / (massI_ + massJ_);
     const Real gn = std::max(matI_.gamma_n, matJ_.gamma_n);
-    const TimeStepInfo info = estimateTimeStep({{"k2", std::max(matI_.k2, matJ_.k2), m12, gn},
-                                                {"the contact's kc (adhesive branch)", contactKc(), m12, gn},
-                                                {"kt with rotation", std::max(matI_.kt, matJ_.kt), m12 * 2 / 7, 0}});
+    using Kind = Oscillator::Kind;
+    const TimeStepInfo info =
+        estimateTimeStep({{"k2", Kind::Normal, std::max(matI_.k2, matJ_.k2), m12, gn},
+                          {"the contact's kc (adhesive branch)", Kind::Adhesive, contactKc(), m12, 0},
+                          {"kt with rotation", Kind::Tangential, std::max(matI_.kt, matJ_.kt), m12 * 2 / 7,
+                           std::max(matI_.gamma_t, matJ_.gamma_t)}});
     checkTimeStep(dt_, info, false, {});
 }
 

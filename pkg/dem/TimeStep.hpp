@@ -1,11 +1,18 @@
 // Time-step guidance (MODEL.md "Time-step guidance"). Every branch a contact can reach is an
-// oscillator (or, on the adhesive branch, a negative spring) of stiffness k on a reduced mass m12;
-// ω = sqrt(k/m12), tc = π/ω. Leapfrog is stable for Δt < 2/ω (sqrt(1 + ζ²) - ζ), ζ = γ/(2 sqrt(k m12));
-// on the negative adhesive branch the same bound keeps the growth rate resolved. The scene's
-// bound is the smallest over all branches; the recommended Δt is tc_min/100 (the paper's 5e-6 is
-// about tc/100 for its lightest pair on k2).
+// oscillator of stiffness k on a reduced mass m12, ω = sqrt(k/m12), with a dashpot γ, ζ = γ/(2
+// sqrt(k m12)); a pure dashpot (background damping) is one with k = 0. Three figures, kept apart:
+//   - tc = π sqrt(m12/k2) of the lightest sphere pair: the contact duration, which sets the
+//     recommended (and default) Δt = tc/100 (the paper's 5e-6 is tc/100 of its lightest pair);
+//   - the stability bound of leapfrog over the positive branches (k2, kt with rolling, k2 against
+//     a massive wall, the dashpots): Δt < 2/ω (sqrt(1 + ζ²) - ζ), or 2 m/γ for a pure dashpot.
+//     A run refuses a Δt above it;
+//   - the growth time sqrt(m12/k'c) of the steepest adhesive branch the scene can reach (particle
+//     kc, kSH of a healing engine, kc_wall). That branch is a negative spring acting over a
+//     bounded overlap, so no Δt makes it unstable: a Δt that resolves it poorly (more than a
+//     fifth of the growth time) gets a warning, never a refusal.
 #pragma once
 #include <functional>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -16,29 +23,37 @@ namespace healdem {
 class Scene;
 
 struct Oscillator {
+    enum class Kind { Normal, Tangential, Damping, Adhesive };
     std::string what;  // e.g. "k2, lightest sphere pair"
-    Real k;            // stiffness [mg/µs²]
-    Real m12;          // reduced mass [mg]
+    Kind kind;
+    Real k;            // stiffness [mg/µs²] (0 for a pure dashpot)
+    Real m12;          // reduced mass [mg] (a moment of inertia over a² for rotation)
     Real gamma;        // viscosity acting on it [mg/µs]
 };
 
 struct TimeStepInfo {
-    Real tc = 0;             // π sqrt(m12/k) of the stiffest branch [µs]
-    Real dtStable = 0;       // largest stable Δt [µs]
-    Real dtRecommended = 0;  // tc / 100 [µs]
-    std::string stiffest;    // which branch sets them
+    static constexpr Real kInf = std::numeric_limits<Real>::infinity();
+    Real tc = kInf;             // π sqrt(m12/k2) of the lightest sphere pair [µs]
+    Real dtStable = kInf;       // stability bound of the positive branches [µs]
+    std::string stiffest;       // the branch that sets it
+    Real growthTime = kInf;     // sqrt(m12/k'c) of the steepest adhesive branch [µs] (inf: none)
+    std::string steepest;       // that branch
+    Real dtRecommended = kInf;  // min(tc/100, dtStable/2): the default dt [µs]
     std::vector<Oscillator> branches;
 };
 
-// A dt above this many times the recommended one (but below the bound) gets a warning.
+// A dt above this many times the recommended one (but below the bound) gets a warning, as does
+// one above 1/kAdhesiveSteps of the adhesive growth time.
 constexpr Real kCoarseDtFactor = 5;
+constexpr Real kAdhesiveSteps = 5;
 
 TimeStepInfo estimateTimeStep(std::vector<Oscillator> branches);
 TimeStepInfo estimateTimeStep(const Scene& scene);
 
 // Throws std::invalid_argument if dt > dtStable unless `force` (then `warn` gets the message);
-// `howToForce`, if not empty, tells the user how to force it. The scene's version also warns for
-// a dt above kCoarseDtFactor times the recommended one; an empty `warn` silences both warnings.
+// `howToForce`, if not empty, tells the user how to force it. Then warns (if `warn` is given) for
+// a dt above kCoarseDtFactor times the recommended one and for an adhesive branch resolved by
+// fewer than kAdhesiveSteps steps.
 void checkTimeStep(Real dt, const TimeStepInfo& info, bool force, const std::function<void(const std::string&)>& warn,
                    const std::string& howToForce = "");
 void checkTimeStep(const Scene& scene, bool force, const std::function<void(const std::string&)>& warn);

@@ -90,12 +90,73 @@ def test_time_step_above_the_bound_is_refused_then_forced_with_a_warning():
     assert any(m.startswith("WARNING: dt =") for m in s.messages)
 
 
-def test_very_strong_wall_adhesion_sets_the_time_step():
+def test_strong_wall_adhesion_sets_the_growth_time_not_tc():
+    """The paper's sintering stage: kc_wall = 20 k2 on the x walls. The adhesive branch is a
+    negative spring over a bounded overlap: it sets a growth time sqrt(m/kc_wall), never tc, the
+    bound or the default dt, and a dt that resolves it poorly warns but runs."""
     s = lattice_in_box(2)
-    s.wall("x-").kc = 1e4
+    s.engines = engines()
+    s.log = None
+    s.wall("x-").kc = s.wall("x+").kc = 100.0
     info = s.time_step()
-    assert info["stiffest"] == "kc_wall (adhesive branch) of wall x-"
-    assert info["tc"] == pytest.approx(math.pi * math.sqrt(s.mass.min() / 1e4), rel=1e-12)
+    m1 = s.mass.min()
+    m12 = np.sort(s.mass)[:2].prod() / np.sort(s.mass)[:2].sum()
+    assert info["tc"] == pytest.approx(math.pi * math.sqrt(m12 / 5.0), rel=1e-12)
+    assert info["stiffest"] == "k2, lightest sphere pair"
+    assert info["growth_time"] == pytest.approx(math.sqrt(m1 / 100.0), rel=1e-12)
+    assert info["steepest"] == "kc_wall (adhesive branch) of wall x-"
+    assert info["dt_recommended"] == pytest.approx(info["tc"] / 100, rel=1e-12)
+    s.dt = 5e-6                                          # the paper's: runs, no warning
+    s.run(1)
+    assert not any("WARNING" in m for m in s.messages)
+    s.wall("x-").kc = 1e4
+    s.run(1)
+    assert any("resolves the steepest adhesive branch (kc_wall (adhesive branch) of wall x-" in m
+               for m in s.messages), s.messages
+
+
+def test_the_papers_dt_runs_with_kc_a_million():
+    """The paper ran kSH/kc up to 1e6 at dt = 5e-6: the adhesive branch warns, it is not refused."""
+    s = lattice_in_box(2, material=healdem.HealMat(kc=1e6))
+    s.engines = engines()
+    s.log = None
+    s.dt = 5e-6
+    s.run(10)
+    assert any("resolves the steepest adhesive branch" in m for m in s.messages)
+    assert s.time_step()["dt_stable"] > 5e-6
+
+
+def test_a_light_pressure_wall_and_strong_damping_set_the_bound():
+    s = lattice_in_box(2)
+    s.engines = engines()
+    m1 = s.mass.min()
+    s.wall("z+").set_pressure(healdem.Schedule.constant(0.1), mass=m1 / 100)
+    info = s.time_step()
+    m = m1 * (m1 / 100) / (m1 + m1 / 100)
+    omega, zeta = math.sqrt(5.0 / m), 5e-5 / (2 * math.sqrt(5.0 * m))
+    assert info["stiffest"] == "k2, lightest sphere on wall z+"
+    assert info["dt_stable"] == pytest.approx(2 / omega * (math.sqrt(1 + zeta**2) - zeta), rel=1e-12)
+    s.wall("z+").fix()
+    s.engines = engines(damping=healdem.BackgroundDamping(gamma_b=1.0))
+    info = s.time_step()
+    assert info["stiffest"] == "background damping gamma_b, lightest sphere"
+    assert info["dt_stable"] == pytest.approx(2 * m1 / 1.0, rel=1e-12)
+
+
+def test_the_default_dt_is_the_recommended_one_fixed_at_the_first_run():
+    s = lattice_in_box(2)
+    s.engines = engines()
+    s.log = None
+    recommended = s.time_step()["dt_recommended"]
+    assert s.dt == recommended                            # read before any run: the recommendation
+    s.run(2)
+    assert s.dt == recommended and s.time == 2 * recommended
+    assert any(m.startswith("healdem: dt = ") for m in s.messages)
+    s.kc[:] = 1e3                                         # later changes do not move it
+    s.run(1)
+    assert s.dt == recommended
+    with pytest.raises(ValueError, match=r"dt = -1 µs is invalid: must be > 0 \(or 0: the recommended dt"):
+        s.dt = -1.0
 
 
 def test_frictionless_non_adhesive_scene_keeps_no_tangential_history_nor_rotation():
@@ -108,7 +169,7 @@ def test_frictionless_non_adhesive_scene_keeps_no_tangential_history_nor_rotatio
     assert s.engines[2].kernel == "normal-viscosity"
     assert s.contact_xi.shape == (0, 3)
     assert np.array_equal(s.angvel, w0)  # not integrated
-    assert s.messages[0] == "healdem: active effects: normal-viscosity (1 thread)"
+    assert "healdem: active effects: normal-viscosity (1 thread)" in s.messages
 
 
 def test_friction_brings_tangential_history_and_rotation():
@@ -186,3 +247,28 @@ def test_saved_walls_keep_their_modes(tmp_path):
                                                                                  b.velocity, b.mu, b.kc, b.mass)
     assert back.wall("x+").pressure(0.5) == s.wall("x+").pressure(0.5)
     assert back.wall("y-").motion(0.25) == pytest.approx(0.0025)
+
+
+def fnv1a(data):
+    h = 1469598103934665603
+    for b in data:
+        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return h
+
+
+def test_state_file_without_the_optional_settled_field_loads(state_file):
+    """Files written before `scene.settled` was appended (healdem 0.1.0) still load: the field is
+    optional, and without it the configuration counts as placed by hand."""
+    data = state_file.read_bytes()
+    name = b"scene.settled"
+    field = struct.pack("<H", len(name)) + name + struct.pack("<BQ", 2, 1)
+    at = data.rfind(field)
+    assert at > 0 and at + len(field) + 8 == len(data) - 8, "scene.settled must be the last field"
+    body = data[20:at]
+    old = data[:8] + data[8:12] + struct.pack("<Q", len(body)) + body
+    old += struct.pack("<Q", fnv1a(old))
+    state_file.write_bytes(old)
+    back = healdem.Scene.load(str(state_file))
+    assert back.n == 1728 and back.step == 20
+    back.log = None
+    back.run(5)

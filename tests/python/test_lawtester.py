@@ -110,10 +110,10 @@ def test_time_step_above_the_stability_bound_is_refused():
     mat = healdem.HealMat()
     with pytest.raises(ValueError, match=r"dt = 0.001 µs is above the stability bound .* µs set by k2"):
         healdem.LawTester(mat, mat, dt=1e-3)
-    t = healdem.LawTester(mat, mat, dt=2e-5)  # fine for k2 ...
-    t.kc_i = t.kc_j = 1e4  # ... not for a very strong adhesive branch
-    with pytest.raises(ValueError, match=r"stability bound .*adhesive branch"):
-        t.drive_overlap([1e-5])
+    t = healdem.LawTester(mat, mat, dt=2e-5)  # fine for k2, and a very strong adhesive branch
+    t.kc_i = t.kc_j = 1e4                     # (a negative spring over a bounded overlap) is
+    rec = t.drive_overlap([1e-5, 2e-5, 1e-5])  # never refused (MODEL.md "Time-step guidance")
+    assert rec["fn"][-1] < 0
 
 
 def test_wall_friction_edit_acts_on_the_existing_contact():

@@ -162,6 +162,7 @@ def test_add_spheres_keeps_the_history_of_wall_contacts():
         s.set_box([0, 0, 0], [0.1, 0.1, 0.1])
         s.engines = engines()
         s.log = None
+        s.dt = 5e-6
         s.run(250)                               # past the deepest overlap: unloading
         assert s.wall("x-").contacts == 1 and s.vel[0, 0] > 0
         if add:

@@ -54,7 +54,7 @@ def test_engine_parameters_are_checked_when_set(make, message):
 
 def test_messages_give_six_significant_digits_and_units():
     s = healdem.Scene()
-    with pytest.raises(ValueError, match=r"^dt = -0.00123457 µs is invalid: must be > 0$"):
+    with pytest.raises(ValueError, match=r"^dt = -0.00123457 µs is invalid: must be > 0 \(or 0: the recommended"):
         s.dt = -0.0012345678912345
     with pytest.raises(ValueError, match=r"^kc = -1.23457 mg/µs² is invalid: must be >= 0$"):
         healdem.HealMat(kc=-1.2345678912345)
@@ -64,6 +64,7 @@ def test_scene_repr_says_what_it_holds():
     s = lattice_in_box(2)
     s.engines = engines()
     s.log = None
+    s.dt = 5e-6
     s.run(3)
     r = repr(s)
     for part in ("n=8", "contacts=0", "walls=6 (box 0.024 x 0.024 x 0.024 mm)", "time=1.5e-05 µs", "step=3",

@@ -9,6 +9,11 @@
 
 namespace healdem {
 
+namespace {
+// Image shifts are held in 32 bits: a pair may be at most this many cells apart.
+constexpr Real kMaxShift = Real(1 << 30);
+}  // namespace
+
 void Collider::start(Scene& scene) {
     const Particles& p = scene.particles;
     if (skin == 0) {
@@ -18,23 +23,36 @@ void Collider::start(Scene& scene) {
     }
     requireSkin(skin);
     requireRebuildEvery(rebuildEvery);
-    if (scene.cell.enabled) {
-        const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
-        for (int a = 0; a < 3; ++a) {
-            const Real need = 2 * (2 * aMax + skin);
-            if (scene.cell.size[a] < need) {
-                std::ostringstream s;
-                s.precision(6);
-                s << "periodic cell size[" << "xyz"[a] << "] = " << scene.cell.size[a]
-                  << " mm is too small: must be >= 2 (2 a_max + skin) = " << need
-                  << " mm so that each pair has one nearest image";
-                throw std::invalid_argument(s.str());
-            }
-        }
-    }
+    checkCell(scene);
     if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
     if (needsRebuild(scene)) build(scene);
     lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, 0});
+}
+
+void Collider::checkCell(const Scene& scene) const {
+    if (!scene.cell.enabled) return;
+    const Particles& p = scene.particles;
+    const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
+    for (int a = 0; a < 3; ++a) {
+        const Real need = 2 * (2 * aMax + skin);
+        if (scene.cell.size[a] < need) {
+            std::ostringstream s;
+            s.precision(6);
+            s << "periodic cell size[" << "xyz"[a] << "] = " << scene.cell.size[a]
+              << " mm is too small: must be >= 2 (2 a_max + skin) = " << need
+              << " mm so that each pair has one nearest image (skin = " << skin << " mm)";
+            throw std::invalid_argument(s.str());
+        }
+    }
+}
+
+void Collider::recheck(Scene& scene) {
+    if (skin == builtSkin_) return;
+    if (skin == 0) {
+        skin = builtSkin_;  // auto: the skin the first start chose
+        return;
+    }
+    checkCell(scene);  // acts from the next build
 }
 
 void Collider::action(Scene& scene) {
@@ -49,15 +67,16 @@ void Collider::action(Scene& scene) {
     for (int t = 0; t < scene.team(); ++t) {
         const Watch& w = lanes_[t].seen[me.tick];
         all.moved2 = std::max(all.moved2, w.moved2);
+        all.speed2 = std::max(all.speed2, w.speed2);
         all.sum += w.sum;
         all.lo = all.lo.cwiseMin(w.lo);
         all.hi = all.hi.cwiseMax(w.hi);
     }
-    const bool stale = all.moved2 > builtSkin_ * builtSkin_ / 4;
+    const Real halfSkin2 = builtSkin_ * builtSkin_ / 4;
+    const bool stale = all.moved2 > halfSkin2;
     // Unstable: a non-finite position, a centre on or outside a wall, or a particle that moved
-    // more than half the skin in one step (the list was built a step ago): then two particles
-    // may have come into contact unlisted, and no later step can be trusted.
-    bool sane = std::isfinite(all.sum) && !(stale && me.since == 1);
+    // more than half the skin in the last step (|v| Δt > skin/2).
+    bool sane = std::isfinite(all.sum) && !(all.speed2 * scene.dt * scene.dt > halfSkin2);
     for (const Wall& w : scene.walls)
         sane = sane && (w.side < 0 ? all.lo[w.axis] > w.position : all.hi[w.axis] < w.position);
     if (!sane) {
@@ -70,11 +89,13 @@ void Collider::action(Scene& scene) {
 template <bool box>
 Collider::Watch Collider::watch(const Scene& scene, std::size_t begin, std::size_t end) const {
     const Vector3r* pos = scene.particles.pos.data();
+    const Vector3r* vel = scene.particles.vel.data();
     const Vector3r* ref = refPos_.data();
     Watch w;
     for (std::size_t i = begin; i < end; ++i) {
         const Real d2 = (pos[i] - ref[i]).squaredNorm();
         w.moved2 = std::max(w.moved2, d2);
+        w.speed2 = std::max(w.speed2, vel[i].squaredNorm());
         w.sum += d2;
         if (box) {
             w.lo = w.lo.cwiseMin(pos[i]);
@@ -86,19 +107,16 @@ Collider::Watch Collider::watch(const Scene& scene, std::size_t begin, std::size
 
 void Collider::reportUnstable(const Scene& scene) const {
     const Particles& p = scene.particles;
-    for (std::size_t i = 0; i < p.size(); ++i)
-        if (!isFinite(p.pos[i])) scene.unstable(i, "has a non-finite position");
-    for (std::size_t i = 0; i < p.size(); ++i)
-        for (const Wall& w : scene.walls)
-            if (!((p.pos[i][w.axis] - w.position) * w.inwardSign() > 0))
-                scene.unstable(i, "has crossed wall " + w.name() + " (at " + withUnit(w.position, "mm") +
-                                      ", moving at " + withUnit(w.velocity, "mm/µs") + ")");
-    std::size_t far = 0;
-    for (std::size_t i = 1; i < p.size(); ++i)
-        if ((p.pos[i] - refPos_[i]).squaredNorm() > (p.pos[far] - refPos_[far]).squaredNorm()) far = i;
-    scene.unstable(far, "moved " + withUnit((p.pos[far] - refPos_[far]).norm(), "mm") +
-                            " in one step, more than half the Verlet skin (" + withUnit(builtSkin_ / 2, "mm") +
-                            "), so contacts may have been missed (if that speed is meant, enlarge Collider.skin)");
+    std::size_t i;
+    std::string what;
+    if (scene.findUnstable(i, what)) scene.unstable(i, what);
+    std::size_t fast = 0;
+    for (std::size_t k = 1; k < p.size(); ++k)
+        if (p.vel[k].squaredNorm() > p.vel[fast].squaredNorm()) fast = k;
+    scene.unstable(fast, "moved " + withUnit(p.vel[fast].norm() * scene.dt, "mm") +
+                             " in one step, more than half the Verlet skin (" + withUnit(builtSkin_ / 2, "mm") +
+                             ", about the plastic overlap delta*): no contact is resolved at that speed (if it is "
+                             "meant, enlarge Collider.skin)");
 }
 
 bool Collider::needsRebuild(const Scene& scene) const {
@@ -166,8 +184,14 @@ void Collider::build(Scene& scene) {
     }
 
     std::vector<Pair> fresh;
+    std::vector<ImageShift> freshShift;
     fresh.reserve(scene.contacts.size() + n);
-    std::vector<Pair> mine;
+    freshShift.reserve(scene.contacts.size() + n);
+    struct Candidate {
+        Pair pair;
+        ImageShift shift;
+    };
+    std::vector<Candidate> mine;
     for (std::size_t i = 0; i < n; ++i) {
         const Vector3r& xi = p.pos[i];
         const int c[3] = {cellCoord(xi, 0), cellCoord(xi, 1), cellCoord(xi, 2)};
@@ -186,24 +210,30 @@ void Collider::build(Scene& scene) {
                         const std::int32_t j = cellList[k];
                         if (j <= static_cast<std::int32_t>(i)) continue;
                         Vector3r r = xi - p.pos[j];
-                        Pair pr{static_cast<std::int32_t>(i), j, {0, 0, 0}};
+                        Candidate cand{{static_cast<std::int32_t>(i), j}, {{0, 0, 0}}};
                         if (periodic) {
                             for (int a = 0; a < 3; ++a) {
                                 const Real s = -std::round(r[a] / L[a]);
-                                pr.shift[a] = static_cast<std::int32_t>(s);
+                                if (!(std::abs(s) < kMaxShift))
+                                    scene.unstable(i, "has drifted " + sig6(std::abs(s)) + " periodic cells from "
+                                                      "particle " + std::to_string(j) + " (at most 2^30)");
+                                cand.shift.s[a] = static_cast<std::int32_t>(s);
                                 r[a] += s * L[a];
                             }
                         }
                         const Real reach = p.radius[i] + p.radius[j] + skin;
-                        if (r.squaredNorm() < reach * reach) mine.push_back(pr);
+                        if (r.squaredNorm() < reach * reach) mine.push_back(cand);
                     }
                 }
             }
         }
-        std::sort(mine.begin(), mine.end());
-        fresh.insert(fresh.end(), mine.begin(), mine.end());
+        std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair < b.pair; });
+        for (const Candidate& c : mine) {
+            fresh.push_back(c.pair);
+            freshShift.push_back(c.shift);
+        }
     }
-    scene.contacts.merge(std::move(fresh));
+    scene.contacts.merge(std::move(fresh), std::move(freshShift));
     refPos_ = p.pos;
     builtSkin_ = skin;
     sinceBuild_ = 0;

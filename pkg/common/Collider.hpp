@@ -6,9 +6,10 @@
 //
 // The displacement check, which reads every position every step, also watches the run: a
 // non-finite position, a centre outside a wall, or a particle that moved more than half the skin
-// in one step (contacts may have been missed) stops it at once (Scene::unstable), before the
-// step's forces are computed from it. Non-finite forces and velocities reach the positions within
-// the step they arise (leapfrog), so they are caught at the next step.
+// in one step (|v| Δt > skin/2, about δ*: no contact is resolved at that speed) stops it at once
+// (Scene::unstable), before the step's forces are computed from it. Non-finite forces and
+// velocities reach the positions within the step they arise (leapfrog), so they are caught at
+// the next step.
 #pragma once
 #include <limits>
 #include <vector>
@@ -28,6 +29,7 @@ public:
     bool shared() const override { return true; }
     void start(Scene& scene) override;
     void action(Scene& scene) override;
+    void recheck(Scene& scene) override;  // a skin set inside a run (0: auto again)
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
@@ -41,12 +43,14 @@ public:
 
     long rebuilds() const { return rebuilds_; }
     void build(Scene& scene);  // rebuild now
+    void checkCell(const Scene& scene) const;  // the periodic cell holds one image per pair
 
 private:
-    // What a thread's particles did since the last build: the largest squared displacement, the
-    // sum of all of them (non-finite once any position is) and their bounding box.
+    // What a thread's particles did: the largest squared displacement since the last build, the
+    // sum of all of them (non-finite once any position is), the largest squared speed (the last
+    // step moved each particle by vel Δt) and their bounding box.
     struct Watch {
-        Real moved2 = 0, sum = 0;
+        Real moved2 = 0, sum = 0, speed2 = 0;
         Vector3r lo = Vector3r::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
     };
     template <bool box>

@@ -28,6 +28,10 @@ void Recorder::define(const Scene& scene) {
 
 void Recorder::start(Scene& scene) {
     requireInterval(interval);
+    matchColumns(scene);
+}
+
+void Recorder::matchColumns(const Scene& scene) {
     if (names_.empty()) {
         define(scene);
     } else if (layout_ != wallLayout(scene)) {
@@ -47,6 +51,7 @@ void Recorder::action(Scene& scene) {
 }
 
 void Recorder::record(const Scene& s) {
+    matchColumns(s);  // also for a row asked from Python, or after clear() inside a run
     const Particles& p = s.particles;
     const Vector3r box = s.boxAtForces;
     if (data_.empty() || data_[0].empty()) box0_ = box;
@@ -72,6 +77,9 @@ void Recorder::record(const Scene& s) {
     row.push_back(contacts);
     row.push_back(2 * contacts / static_cast<Real>(p.size()));
     row.push_back(boxVolume > 0 ? volume / boxVolume : 0);
+    if (row.size() != data_.size())  // only a foreign state file could get here
+        throw std::runtime_error("Recorder: " + std::to_string(data_.size()) + " columns for rows of " +
+                                 std::to_string(row.size()) + " values");
     for (std::size_t c = 0; c < row.size(); ++c) data_[c].push_back(row[c]);
 }
 

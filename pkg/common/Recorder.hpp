@@ -38,6 +38,7 @@ public:
 
 private:
     void define(const Scene& scene);
+    void matchColumns(const Scene& scene);  // columns for this scene's walls, made if there are none
     std::vector<std::string> names_;
     std::vector<std::vector<Real>> data_;
     Vector3r box0_ = Vector3r::Zero();  // box edges at the first row: the strain reference

@@ -2,7 +2,7 @@
 
 namespace healdem {
 
-void ContactStore::merge(std::vector<Pair> fresh) {
+void ContactStore::merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift) {
     std::vector<Real> dm(fresh.size(), 0);
     std::vector<Vector3r> x(tangential ? fresh.size() : 0, Vector3r::Zero());
     std::size_t o = 0;
@@ -14,6 +14,7 @@ void ContactStore::merge(std::vector<Pair> fresh) {
         }
     }
     pairs = std::move(fresh);
+    shift = std::move(freshShift);
     deltaMax = std::move(dm);
     xi = std::move(x);
     ++version;

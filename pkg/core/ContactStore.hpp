@@ -10,17 +10,22 @@
 
 namespace healdem {
 
+// 8 bytes: the pair loop streams them every step.
 struct Pair {
     std::int32_t i, j;       // i < j
-    // Periodic image of j: r_ij = r_i - r_j + shift ⊙ L. Positions are never wrapped, so the shift
-    // grows with the cells a particle has crossed: 32 bits never overflow.
-    std::int32_t shift[3];
     bool operator<(const Pair& o) const { return i < o.i || (i == o.i && j < o.j); }
     bool samePair(const Pair& o) const { return i == o.i && j == o.j; }
 };
 
+// Periodic image of j: r_ij = r_i - r_j + shift ⊙ L. Positions are never wrapped, so the shift
+// grows with the cells a particle has crossed: 32 bits never overflow.
+struct ImageShift {
+    std::int32_t s[3];
+};
+
 struct ContactStore {
     std::vector<Pair> pairs;
+    std::vector<ImageShift> shift;   // per pair (read when the list changes, not every step)
     std::vector<Real> deltaMax;      // 0 for a pair not touching
     std::vector<Vector3r> xi;        // empty unless tangential history is kept
     bool tangential = false;         // keep ξ (the scene has friction)
@@ -31,8 +36,9 @@ struct ContactStore {
         tangential = on;
         xi.assign(on ? pairs.size() : 0, Vector3r::Zero());
     }
-    // Replace the pair list by `fresh` (sorted), carrying history of pairs present in both.
-    void merge(std::vector<Pair> fresh);
+    // Replace the pair list by `fresh` (sorted) with its shifts, carrying the history of pairs
+    // present in both.
+    void merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift);
     std::size_t touching() const;  // pairs with history, i.e. in contact after the last step
 };
 

@@ -1,5 +1,6 @@
 // Engine: one entry of the scene's engine list (YADE's vocabulary), run once per step in order.
 #pragma once
+#include <cstdint>
 #include <memory>
 #include <string>
 
@@ -13,6 +14,10 @@ struct Effects;
 class Engine {
 public:
     virtual ~Engine() = default;
+    // The scene whose runs this engine serves (Scene::id): engines cache per-scene data when a
+    // run starts (reference positions, inverse masses, thread plans), so one engine object can
+    // serve one scene only. Set at its first start; 0 before.
+    std::uint64_t owner = 0;
     virtual std::string name() const = 0;
     // Effects this engine brings into the scene (background damping, adhesion from healing).
     virtual void declare(Effects&) const {}

@@ -3,6 +3,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -122,6 +123,7 @@ void Scene::setPeriodic(const Vector3r& size) {
 }
 
 Real Scene::boxLength(int axis) const {
+    if (axis < 0 || axis > 2) invalid("axis", axis, "0, 1 or 2 (x, y, z)");
     const int lo = wallIndex(axis, -1), hi = wallIndex(axis, 1);
     if (lo >= 0 && hi >= 0) return walls[hi].position - walls[lo].position;
     return cell.enabled ? cell.size[axis] : 0;
@@ -141,6 +143,11 @@ void Scene::validate() const {
         requirePositiveAt("radius", i, p.radius[i], "mm");
         requirePositiveAt("mass", i, p.mass[i], "mg");
         requireNonNegativeAt("kc", i, p.kc[i], "mg/µs²");
+        if (cell.enabled)  // image shifts of 32 bits: any two particles at most 2^30 cells apart
+            for (int a = 0; a < 3; ++a)
+                if (!(std::abs(p.pos[i][a]) < Real(1 << 29) * cell.size[a]))
+                    invalid(rowName("pos", i) + "[" + std::to_string(a) + "]", p.pos[i][a],
+                            "within 2^29 periodic cells of the origin", "mm");
         if (p.material[i] < 0 || p.material[i] >= static_cast<int>(materials.size()))
             invalid(rowName("material", i), p.material[i], "an index of scene.materials");
     }
@@ -174,8 +181,44 @@ void Scene::say(const std::string& m) {
     if (log) log(m);
 }
 
+std::uint64_t Scene::nextId() {
+    static std::atomic<std::uint64_t> last{0};
+    return ++last;
+}
+
+bool Scene::findUnstable(std::size_t& i, std::string& what) const {
+    const Particles& p = particles;
+    for (i = 0; i < p.size(); ++i)
+        if (!isFinite(p.pos[i])) {
+            what = "has a non-finite position";
+            return true;
+        }
+    for (i = 0; i < p.size(); ++i)
+        for (const Wall& w : walls)
+            if (!((p.pos[i][w.axis] - w.position) * w.inwardSign() > 0)) {
+                what = "has crossed wall " + w.name() + " (at " + withUnit(w.position, "mm") + ", moving at " +
+                       withUnit(w.velocity, "mm/µs") + ")";
+                return true;
+            }
+    return false;
+}
+
+void Scene::claimEngines() {
+    for (const auto& e : engines)
+        if (e->owner != 0 && e->owner != id)
+            throw std::invalid_argument("engines: this " + e->name() + " already serves another scene (engines keep "
+                                        "per-scene data); give each scene engines of its own, e.g. "
+                                        "healdem." + e->name() + "()");
+    for (const auto& e : engines) e->owner = id;
+}
+
 void Scene::start() {
     messages.clear();
+    // A state a run left (not placed by hand) that is not finite or has left the walls became
+    // unstable in the last step of that run: the same error as inside a run.
+    std::size_t bad;
+    std::string what;
+    if (!placedByHand() && particles.size() > 0 && findUnstable(bad, what)) unstable(bad, what);
     validate();
     effects = deriveEffects(*this);
     if (dt == 0) {  // the scene's own: fixed now, for every later run
@@ -197,6 +240,7 @@ void Scene::start() {
     lastEffectsLine_ = line;
     checkTimeStep(*this, forceDt, [this](const std::string& m) { say(m); });
     checkEngineOrder();
+    claimEngines();
     for (auto& e : engines) e->start(*this);
     fixed_ = fingerprint();
 }
@@ -244,7 +288,11 @@ std::uint64_t Scene::fingerprint() const {
     return Hash().add(particles.radius).add(particles.mass).add(particles.material).h;
 }
 
-std::uint64_t Scene::placement() const { return Hash().add(particles.pos).add(particles.radius).h; }
+std::uint64_t Scene::placement() const {
+    std::vector<Real> wallAt;
+    for (const Wall& w : walls) wallAt.insert(wallAt.end(), {Real(w.axis), Real(w.side), w.position});
+    return Hash().add(particles.pos).add(particles.radius).add(wallAt).h;
+}
 
 void Scene::recheck() {
     if (fingerprint() != fixed_)
@@ -253,6 +301,7 @@ void Scene::recheck() {
                                "change them, then run again");
     setDefaultWallMasses();  // a wall switched to pressure mode
     checkWallMotion();       // a wall given a motion
+    checkEngineOrder();      // ... which needs a WallController
     for (const Wall& w : walls) w.validate();
     for (std::size_t i = 0; i < particles.size(); ++i) requireNonNegativeAt("kc", i, particles.kc[i], "mg/µs²");
     requireDt(dt);
@@ -364,6 +413,10 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
     }
     settled = placement();  // what a run left is no placement of the user's (Scene::placedByHand)
     if (error_) std::rethrow_exception(error_);
+    // The last step's state is checked like every other (the collider checks it at the next step).
+    std::size_t bad;
+    std::string what;
+    if (steps > 0 && findUnstable(bad, what)) unstable(bad, what);
 }
 
 void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEvery) {

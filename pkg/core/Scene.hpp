@@ -39,7 +39,10 @@ class Scene {
 public:
     // Room for all six walls up front: a Wall reference (Python: scene.wall("x+")) stays valid
     // when walls are replaced by set_box.
-    Scene() { walls.reserve(6); }
+    Scene() : id(nextId()) { walls.reserve(6); }
+    Scene(const Scene&) = delete;
+    Scene& operator=(const Scene&) = delete;
+    const std::uint64_t id;  // unique in the process: which scene an engine serves (Engine::owner)
 
     std::vector<HealMat> materials;
     Particles particles;
@@ -94,6 +97,9 @@ public:
     // they were then and no longer reaches the scene (doc/engine.md "Particles").
     std::shared_ptr<Particles> viewAnchor();
 
+    // The first particle at fault in a state a run left, if any: a non-finite position, or a
+    // centre on or beyond a wall. Returns false if none.
+    bool findUnstable(std::size_t& i, std::string& what) const;
     // A run's stop with UnstableRunError: particle i `what` ("has a non-finite position"), with
     // the step, the time, its state and the likely cause.
     [[noreturn]] void unstable(std::size_t i, const std::string& what) const;
@@ -127,7 +133,9 @@ public:
     std::vector<std::size_t> share;
 
 private:
+    static std::uint64_t nextId();
     void checkEngineOrder() const;
+    void claimEngines();
     void checkWallMotion() const;
     void setDefaultWallMasses();
     std::uint64_t fingerprint() const;  // of the per-particle data engines cache at start

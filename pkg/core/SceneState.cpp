@@ -83,7 +83,8 @@ void saveState(const Scene& s, const std::string& path) {
     const ContactStore& c = s.contacts;
     std::vector<std::int64_t> pairs;
     pairs.reserve(5 * c.size());
-    for (const Pair& pr : c.pairs) pairs.insert(pairs.end(), {pr.i, pr.j, pr.shift[0], pr.shift[1], pr.shift[2]});
+    for (std::size_t k = 0; k < c.size(); ++k)
+        pairs.insert(pairs.end(), {c.pairs[k].i, c.pairs[k].j, c.shift[k].s[0], c.shift[k].s[1], c.shift[k].s[2]});
     w.integer("contacts.tangential", c.tangential);
     w.integers("contacts.pairs", pairs);
     w.reals("contacts.delta_max", c.deltaMax);
@@ -94,7 +95,8 @@ void saveState(const Scene& s, const std::string& path) {
         w.text("engine", e->name());
         e->save(w);
     }
-    w.integer("scene.settled", static_cast<std::int64_t>(s.settled));  // added in 0.1.1: optional
+    // Inside a run (a checkpoint from the until callback) the state is the run's own.
+    w.integer("scene.settled", static_cast<std::int64_t>(s.running() ? s.placement() : s.settled));  // optional
     w.writeFile(path);
 }
 
@@ -137,6 +139,8 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     p.kc = r.reals("particles.kc");
     p.healed = r.bytes("particles.healed");
     const auto mat = r.integers("particles.material");
+    for (std::int64_t m : mat)
+        if (m < 0 || m >= nMat) r.fail("particles.material: an index beyond the materials");
     p.material.assign(mat.begin(), mat.end());
     for (std::size_t size : {p.pos.size(), p.vel.size(), p.angVel.size(), p.force.size(), p.torque.size(),
                              p.radius.size(), p.mass.size(), p.kc.size(), p.healed.size(), p.material.size()})
@@ -148,6 +152,7 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
         const auto ints = r.integers("wall.ints");
         const auto reals = r.reals("wall.reals");
         if (ints.size() != 4 || reals.size() != 8) r.fail("wall: bad field sizes");
+        if (ints[0] < 0 || ints[0] > 2 || (ints[1] != -1 && ints[1] != 1)) r.fail("wall: bad axis or side");
         wl.axis = static_cast<int>(ints[0]), wl.side = static_cast<int>(ints[1]);
         if (ints[2] < 0 || ints[2] > 2) r.fail("wall: unknown mode");
         wl.mode = static_cast<WallMode>(ints[2]);
@@ -170,11 +175,12 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     const auto pairs = r.integers("contacts.pairs");
     if (pairs.size() % 5) r.fail("contacts.pairs: expected 5 integers per pair");
     for (std::size_t k = 0; k < pairs.size(); k += 5) {
-        Pair pr{static_cast<std::int32_t>(pairs[k]), static_cast<std::int32_t>(pairs[k + 1]),
-                {static_cast<std::int32_t>(pairs[k + 2]), static_cast<std::int32_t>(pairs[k + 3]),
-                 static_cast<std::int32_t>(pairs[k + 4])}};
+        const Pair pr{static_cast<std::int32_t>(pairs[k]), static_cast<std::int32_t>(pairs[k + 1])};
         if (pr.i < 0 || pr.j <= pr.i || static_cast<std::size_t>(pr.j) >= n) r.fail("contacts.pairs: bad pair indices");
+        if (!c.pairs.empty() && !(c.pairs.back() < pr)) r.fail("contacts.pairs: not sorted by (i, j)");
         c.pairs.push_back(pr);
+        c.shift.push_back({{static_cast<std::int32_t>(pairs[k + 2]), static_cast<std::int32_t>(pairs[k + 3]),
+                            static_cast<std::int32_t>(pairs[k + 4])}});
     }
     c.deltaMax = r.reals("contacts.delta_max");
     c.xi = r.vectors("contacts.xi");
@@ -192,7 +198,8 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     }
     if (r.next("scene.settled")) s.settled = static_cast<std::uint64_t>(r.integer("scene.settled"));
     r.expectEnd();
-    // Not validated here: the state of a run stopped as unstable must load for inspection; every
+    // Only the structure is checked here (indices, axes, lengths: what later calls index by).
+    // The physics is not: the state of a run stopped as unstable must load for inspection; every
     // run validates the scene when it starts.
     return sp;
 }

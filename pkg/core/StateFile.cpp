@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <ctime>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -39,7 +40,9 @@ T get(const std::string& b, std::size_t at) {
     return v;
 }
 // Temporaries `path.tmp.<pid>` left by a save that was killed mid-write: those whose process is
-// gone are removed (a live process may be writing its own).
+// gone and that are older than kStaleAge are removed (a live process may be writing its own, also
+// one on another host sharing the folder, whose pid means nothing here: a save takes seconds).
+constexpr time_t kStaleAge = 600;  // [s]
 void removeStaleTemporaries(const std::string& path) {
     const std::size_t slash = path.rfind('/');
     const std::string dir = slash == std::string::npos ? "." : (slash == 0 ? "/" : path.substr(0, slash));
@@ -53,7 +56,11 @@ void removeStaleTemporaries(const std::string& path) {
         const std::string digits = name.substr(prefix.size());
         if (digits.find_first_not_of("0123456789") != std::string::npos || digits.size() > 9) continue;
         const pid_t pid = static_cast<pid_t>(std::stol(digits));
-        if (pid != ::getpid() && ::kill(pid, 0) != 0 && errno == ESRCH) stale.push_back(dir + "/" + name);
+        const std::string file = dir + "/" + name;
+        struct stat st;
+        if (pid != ::getpid() && ::kill(pid, 0) != 0 && errno == ESRCH && ::stat(file.c_str(), &st) == 0 &&
+            st.st_mtime < ::time(nullptr) - kStaleAge)
+            stale.push_back(file);
     }
     ::closedir(d);
     for (const std::string& f : stale) ::unlink(f.c_str());

@@ -80,6 +80,7 @@ void Recorder::load(StateReader& r) {
     for (std::int64_t c = 0; c < n; ++c) {
         names_.push_back(r.text("recorder.name"));
         data_.push_back(r.reals("recorder.data"));
+        if (data_.back().size() != data_.front().size()) r.fail("recorder: columns of unequal length");
     }
 }
 

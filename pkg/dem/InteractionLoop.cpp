@@ -294,6 +294,10 @@ void InteractionLoop::start(Scene& scene) {
     for (std::size_t a = 0; a < nMat_; ++a)
         for (std::size_t b = 0; b < nMat_; ++b)
             unitPhys_[a * nMat_ + b] = Ip2_HealMat_HealMat_HealPhys::go(scene.materials[a], scene.materials[b], 1);
+    // The pair loop takes δ* and the plastic slope of each pair from its own arrays and never
+    // needs δf: a NaN makes any reader of the loop's constants that would want it fail loudly
+    // instead of reading the value for a12 = 1.
+    for (HealPhys& u : unitPhys_) u.deltaF = std::numeric_limits<Real>::quiet_NaN();
     wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
     refreshPairConstants(scene);
     planTeam_ = 0;  // plan the threads' shares afresh in the first step
@@ -340,7 +344,7 @@ void InteractionLoop::refreshPairConstants(const Scene& scene) {
         pairDeltaStar_[k] = phys.deltaStar;
         pairSlope_[k] = phys.plasticSlope;
         if (scene.cell.enabled)
-            for (int a = 0; a < 3; ++a) pairShift_[k][a] = pr.shift[a] * scene.cell.size[a];
+            for (int a = 0; a < 3; ++a) pairShift_[k][a] = c.shift[k].s[a] * scene.cell.size[a];
     }
     pairVersion_ = c.version;
 }
@@ -434,7 +438,7 @@ void InteractionLoop::planBlocks(Scene& scene) {
         for (std::size_t q = share[t]; q < share[t + 1]; ++q) planWork_[t] += weight[q];
     blockPair_.assign(team + 1, nPairs);
     for (int t = 0; t < team; ++t) {
-        const Pair key{static_cast<std::int32_t>(share[t]), -1, {0, 0, 0}};
+        const Pair key{static_cast<std::int32_t>(share[t]), -1};
         blockPair_[t] = std::lower_bound(c.pairs.begin(), c.pairs.end(), key) - c.pairs.begin();
     }
     struct Entry {

@@ -84,7 +84,7 @@ private:
     Kernel kernel_ = nullptr;
     std::string kernelName_;
     std::size_t nMat_ = 0;
-    std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2)
+    std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2; δf left NaN)
     std::vector<HealPhys> unitWallPhys_;  // per (wall, material), for a12 = 1
     // δ* and (k2-k1)/δ* of each candidate pair (they depend on its a12) and its image offset,
     // valid for pair list `pairVersion_`: spares the law two divisions per contact and step.

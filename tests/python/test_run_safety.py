@@ -116,16 +116,32 @@ def test_a_non_finite_position_stops_the_run_at_the_next_step():
 
 
 @pytest.mark.parametrize("threads", [1, 2])
-def test_a_particle_that_tunnels_through_a_wall_stops_the_run_at_once(threads):
+def test_a_particle_fast_enough_to_tunnel_through_a_wall_is_stopped_before_it_moves(threads):
+    """A particle can only cross a wall by moving more than its radius in a step, more than half
+    the skin: that is caught first, before the step that would carry it through."""
     s = box_scene()
     s.threads = threads
     right = s.wall("x+").position
     k = int(np.argmax(s.pos[:, 0]))
-    s.pos[k, 0] = right - 0.006                  # through the wall within one step
-    s.vel[k] = [0.012 / s.dt, 0.0, 0.0]
-    with pytest.raises(healdem.UnstableRunError, match=rf"at step 1 .* particle {k} has crossed wall x\+"):
+    s.pos[k, 0] = right - 0.006
+    s.vel[k] = [0.012 / s.dt, 0.0, 0.0]          # through the wall within one step
+    with pytest.raises(healdem.UnstableRunError, match=rf"at step 0 .* particle {k} moved 0.012 mm in one step, "
+                                                      r"more than half the Verlet skin"):
         s.run(100)
-    assert s.step == 1 and s.pos[k, 0] > right
+    assert s.step == 0 and s.pos[k, 0] == right - 0.006
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_a_wall_driven_through_the_particles_stops_the_run_at_once(threads):
+    s = box_scene()
+    s.threads = threads
+    wall = s.wall("x+")
+    k = int(np.argmax(s.pos[:, 0]))
+    gap = wall.position - s.pos[k, 0]
+    wall.set_motion(healdem.Schedule.linear(wall.position, -2 * gap / s.dt, s.time))
+    with pytest.raises(healdem.UnstableRunError, match=r"at step 1 .* has crossed wall x\+"):
+        s.run(100)
+    assert s.step == 1 and wall.position < s.pos[k, 0]
 
 
 # ---- no silent wrong results -------------------------------------------------------------------
@@ -236,3 +252,138 @@ def test_structure_cannot_change_during_a_run(call):
     with pytest.raises(RuntimeError, match="during a run"):
         s.run(20, until=lambda: call(s), check_every=10)
     assert s.n == 27 and s.step == 10
+
+
+# ---- found in a review of the above -------------------------------------------------------------
+
+def test_the_last_step_of_a_run_is_checked_too():
+    s = lattice_in_box(2, gap=-0.01)
+    s.engines = engines(adopt=True)
+    s.log = None
+    s.dt, s.force_dt = 1e200, True
+    with pytest.raises(healdem.UnstableRunError, match=r"at step 1 .*: particle 0 has a non-finite position"):
+        s.run(1)
+    with pytest.raises(healdem.UnstableRunError, match=r"at step 1 .*: particle 0 has a non-finite position"):
+        s.run(1)                                   # and the next run says the same
+
+
+def test_the_speed_check_does_not_depend_on_how_a_run_is_split():
+    def scene():
+        s = healdem.Scene()
+        s.add_material(healdem.HealMat(kc=0.0, mu=0.0))
+        s.add_spheres([[0.02, 0.05, 0.05], [0.08, 0.05, 0.05]], [0.005, 0.005])
+        s.set_periodic([0.1] * 3)
+        s.engines = engines()
+        s.log = None
+        s.dt = 5e-6
+        return s
+
+    steps = []
+    for pieces in ([12], [2, 10], [1] * 12):
+        s = scene()
+        skin = s.engines[1].skin or 0.2 * 0.005
+        s.vel[0] = [0.3 * skin / s.dt, 0, 0]        # fine: 0.3 skin per step
+        for n in pieces:
+            s.run(n)
+        s.vel[0] = [0.6 * skin / s.dt, 0, 0]        # now 0.6 skin per step: caught at once
+        with pytest.raises(healdem.UnstableRunError, match=r"particle 0 moved .* in one step"):
+            for n in pieces:
+                s.run(n)
+        steps.append(s.step)
+    assert steps == [12, 12, 12]
+
+
+def test_recorder_rows_asked_from_python_are_safe():
+    s = lattice_in_box(2)
+    s.engines = engines()
+    s.log = None
+    fresh = healdem.Recorder()
+    fresh.record(s)                                  # never started: columns made now
+    assert len(fresh.table()["t"]) == 1
+    p = healdem.Scene()
+    p.add_material(healdem.HealMat())
+    p.add_spheres([[0.05] * 3], [0.005])
+    p.set_periodic([0.1] * 3)
+    with pytest.raises(ValueError, match="the scene's walls changed since its columns were made"):
+        fresh.record(p)                              # another layout of columns
+    r = healdem.Recorder(interval=1)
+    s.engines.append(r)
+    s.run(10, until=lambda: (s.step == 6 and r.clear()) or False, check_every=2)
+    assert list(r.table()["step"]) == [6, 7, 8, 9]   # cleared after step 6: its columns made again
+
+
+def test_one_engine_serves_one_scene():
+    a, b = box_scene(), box_scene()
+    a.run(1)
+    b.engines = a.engines
+    with pytest.raises(ValueError, match=r"this ForceResetter already serves another scene"):
+        b.run(1)
+    b.engines = engines()
+    b.run(1)
+
+
+def test_state_files_with_impossible_structure_are_refused(tmp_path):
+    import struct
+    s = box_scene()
+    s.run(1)
+    path = tmp_path / "s.hdem"
+    s.save(str(path))
+    data = bytearray(path.read_bytes())
+    name = b"wall.ints"
+    at = data.find(struct.pack("<H", len(name)) + name) + 2 + len(name) + 9
+    data[at:at + 8] = struct.pack("<q", 100000)      # axis of the first wall
+    body_end = len(data) - 8
+    h = 1469598103934665603
+    for byte in data[:body_end]:
+        h = ((h ^ byte) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    data[body_end:] = struct.pack("<Q", h)
+    path.write_bytes(bytes(data))
+    with pytest.raises(RuntimeError, match="wall: bad axis or side"):
+        healdem.Scene.load(str(path))
+
+
+def test_box_length_and_material_indices_are_checked():
+    s = box_scene()
+    with pytest.raises(ValueError, match=r"axis = 100 is invalid: must be 0, 1 or 2"):
+        s.box_length(100)
+    s.material[0] = 10**8
+    s.time_step()                                    # no out-of-range access
+    with pytest.raises(ValueError, match=r"material\[0\] = 100000000 is invalid"):
+        s.run(1)
+
+
+def test_a_skin_set_inside_a_run_acts_safely():
+    s = box_scene()
+    collider = s.engines[1]
+    s.run(10, until=lambda: setattr(collider, "skin", 0.0) or False, check_every=5)
+    assert collider.skin > 0 and s.step == 10         # 0 means auto: the skin stays
+    p = periodic_packing(velocity=0.0, adopt=True)
+    p.log = None
+    with pytest.raises(ValueError, match="periodic cell size.* is too small"):
+        p.run(10, until=lambda: setattr(p.engines[1], "skin", 0.05) or False, check_every=5)
+
+
+def test_walls_moved_by_hand_after_a_run_are_checked_like_placed_particles():
+    s = box_scene()
+    s.run(10)
+    for w in s.walls:
+        w.position += 0.0025 * w.inward_normal[w.axis]  # 2.5 µm inward: beyond δ* into the outer spheres
+    with pytest.raises(ValueError, match=r"overlaps wall .* without contact history"):
+        s.run(1)
+
+
+def test_a_wall_put_in_pressure_mode_inside_a_run_needs_a_wall_controller():
+    s = box_scene()
+    s.engines = [e for e in engines() if e.name != "WallController"]
+    with pytest.raises(ValueError, match=r"wall z\+ is pressure-controlled but there is no WallController"):
+        s.run(10, until=lambda: s.wall("z+").set_pressure(healdem.Schedule.constant(0.1)) or False, check_every=5)
+
+
+def test_positions_too_many_periodic_cells_away_are_refused():
+    s = healdem.Scene()
+    s.add_material(healdem.HealMat())
+    s.add_spheres([[0.05 + 0.1 * 2**30, 0.05, 0.05]], [0.005])
+    s.set_periodic([0.1] * 3)
+    s.engines = engines()
+    with pytest.raises(ValueError, match=r"pos\[0\]\[0\] = .* mm is invalid: must be within 2\^29 periodic cells"):
+        s.run(1)

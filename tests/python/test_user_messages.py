@@ -119,17 +119,22 @@ def test_loading_a_directory_says_it_is_one(tmp_path):
 
 def test_a_save_cleans_temporaries_left_by_a_killed_save(tmp_path):
     """A save killed mid-write leaves `<target>.tmp.<pid>`; the next save of that target removes
-    those whose process is gone (a live process's temporary is its own business)."""
+    those whose process is gone and that are older than 10 minutes (a live process's temporary,
+    or a fresh one of a process on another host, is its own business)."""
     dead = subprocess.Popen([sys.executable, "-c", "pass"])
     dead.wait()
     target = tmp_path / "state.hdem"
     stale = tmp_path / f"state.hdem.tmp.{dead.pid}"
     alive = tmp_path / f"state.hdem.tmp.{os.getppid()}"
     other = tmp_path / f"other.hdem.tmp.{dead.pid}"
-    for f in (stale, alive, other):
+    fresh = tmp_path / f"state.hdem.tmp.{dead.pid + 1 if dead.pid + 1 != os.getpid() else dead.pid + 2}"
+    for f in (stale, alive, other, fresh):
         f.write_bytes(b"half a state")
+    hour_ago = os.path.getmtime(stale) - 3600
+    for f in (stale, alive, other):
+        os.utime(f, (hour_ago, hour_ago))
     two_spheres(0.02).save(str(target))
-    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([target.name, alive.name, other.name])
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted([target.name, alive.name, other.name, fresh.name])
     assert healdem.Scene.load(str(target)).n == 2
 
 

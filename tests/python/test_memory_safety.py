@@ -162,8 +162,15 @@ def test_random_sequences_of_public_calls(tmp_path):
             else:
                 s.engines = engines()
 
+        spare = fresh_scene()
+
         def bad_calls(s):
-            for call in (lambda: s.run(-1), lambda: s.run(until=True), lambda: setattr(s, "dt", -1.0),
+            r = healdem.Recorder()
+            for call in (lambda: r.record(s), lambda: r.record(spare), lambda: s.box_length(int(rng.integers(-5, 9))),
+                         lambda: s.material.__setitem__(0, int(rng.integers(-3, 10**6))) if s.n else None,
+                         lambda: s.time_step(), lambda: setattr(spare, "engines", s.engines), lambda: spare.run(1),
+                         lambda: s.run(3, until=lambda: r.clear() or s.engines[-1].clear() or False, check_every=1),
+                         lambda: s.run(-1), lambda: s.run(until=True), lambda: setattr(s, "dt", -1.0),
                          lambda: s.add_spheres([[np.nan, 0, 0]], [0.005]), lambda: healdem.Scene.load("."),
                          lambda: s.wall("q+"), lambda: s.run(5, until=lambda: s.add_spheres([[0.06] * 3], [0.005]))):
                 try:
@@ -173,7 +180,7 @@ def test_random_sequences_of_public_calls(tmp_path):
 
         s = fresh_scene()
         actions = [add, run, touch_views, edit_engines, bad_calls]
-        for it in range(1000):
+        for it in range(1500):
             r = rng.random()
             try:
                 if r < 0.08:

@@ -229,6 +229,7 @@ def split_run(switch, total=400, at=200):
 ])
 def test_effects_switched_on_inside_a_run_act_from_the_next_step(name, switch):
     inside, between = split_run(switch)
+    assert sum(w.contacts for w in between.walls) > 0  # the walls' friction had contacts to act on
     assert name in inside.engines[2].kernel and name in between.engines[2].kernel
     np.testing.assert_array_equal(inside.pos, between.pos)
     np.testing.assert_array_equal(inside.vel, between.vel)

@@ -5,6 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "../core/StateFile.hpp"
 #include "../core/Validate.hpp"
 
 namespace healdem {
@@ -239,6 +240,23 @@ void Collider::build(Scene& scene) {
     sinceBuild_ = 0;
     for (Lane& l : lanes_) l.since = 0;
     ++rebuilds_;
+}
+
+void Collider::save(StateWriter& w) const {
+    w.real("collider.skin", skin);
+    w.integer("collider.rebuild_every", rebuildEvery);
+    w.vectors("collider.reference_positions", refPos_);
+    w.integer("collider.rebuilds", rebuilds_);
+    w.integer("collider.since_build", lanes_.empty() ? sinceBuild_ : lanes_[0].since);
+}
+void Collider::load(StateReader& r) {
+    skin = r.real("collider.skin");
+    rebuildEvery = r.integer("collider.rebuild_every");
+    refPos_ = r.vectors("collider.reference_positions");
+    rebuilds_ = r.integer("collider.rebuilds");
+    sinceBuild_ = r.integer("collider.since_build");
+    builtSkin_ = skin;  // the skin of the saved list (a skin set after its build acts from the next)
+    lanes_.clear();
 }
 
 }  // namespace healdem

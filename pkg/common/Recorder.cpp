@@ -3,6 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "../core/StateFile.hpp"
 #include "../core/Validate.hpp"
 
 namespace healdem {
@@ -81,6 +82,32 @@ void Recorder::record(const Scene& s) {
         throw std::runtime_error("Recorder: " + std::to_string(data_.size()) + " columns for rows of " +
                                  std::to_string(row.size()) + " values");
     for (std::size_t c = 0; c < row.size(); ++c) data_[c].push_back(row[c]);
+}
+
+void Recorder::save(StateWriter& w) const {
+    w.integer("recorder.interval", interval);
+    w.text("recorder.layout", layout_);
+    w.reals("recorder.box0", box0_.data(), 3);
+    w.integer("recorder.columns", static_cast<std::int64_t>(names_.size()));
+    for (std::size_t c = 0; c < names_.size(); ++c) {
+        w.text("recorder.name", names_[c]);
+        w.reals("recorder.data", data_[c]);
+    }
+}
+void Recorder::load(StateReader& r) {
+    interval = r.integer("recorder.interval");
+    layout_ = r.text("recorder.layout");
+    const auto b = r.reals("recorder.box0");
+    if (b.size() != 3) r.fail("recorder.box0: expected 3 numbers");
+    box0_ = Vector3r(b[0], b[1], b[2]);
+    const auto n = r.integer("recorder.columns");
+    names_.clear();
+    data_.clear();
+    for (std::int64_t c = 0; c < n; ++c) {
+        names_.push_back(r.text("recorder.name"));
+        data_.push_back(r.reals("recorder.data"));
+        if (data_.back().size() != data_.front().size()) r.fail("recorder: columns of unequal length");
+    }
 }
 
 }  // namespace healdem

@@ -13,6 +13,7 @@
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
 #include "ScGeom.hpp"
+#include "../core/StateFile.hpp"
 
 namespace healdem {
 
@@ -311,22 +312,24 @@ void InteractionLoop::recheck(Scene& scene) {
         for (std::size_t a = 0; a < nMat_; ++a)
             unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(scene.materials[a], scene.walls[w], 1);
     const Effects& fx = scene.effects;
-    // One instantiation per effect set (adhesion, friction, normal and tangential viscosity).
-    using Table = Kernel[2][2][2][2];
+    // One instantiation per reachable effect set: adhesion, normal viscosity, and friction with
+    // or without tangential viscosity (which needs friction): 2 x 2 x 3 = 12 kernels.
+    using Table = Kernel[2][2][3];
     static const Table kernels = {
-        {{{&InteractionLoop::step<EffectSet<0, 0, 0, 0>>, &InteractionLoop::step<EffectSet<0, 0, 0, 1>>},
-          {&InteractionLoop::step<EffectSet<0, 0, 1, 0>>, &InteractionLoop::step<EffectSet<0, 0, 1, 1>>}},
-         {{&InteractionLoop::step<EffectSet<0, 1, 0, 0>>, &InteractionLoop::step<EffectSet<0, 1, 0, 1>>},
-          {&InteractionLoop::step<EffectSet<0, 1, 1, 0>>, &InteractionLoop::step<EffectSet<0, 1, 1, 1>>}}},
-        {{{&InteractionLoop::step<EffectSet<1, 0, 0, 0>>, &InteractionLoop::step<EffectSet<1, 0, 0, 1>>},
-          {&InteractionLoop::step<EffectSet<1, 0, 1, 0>>, &InteractionLoop::step<EffectSet<1, 0, 1, 1>>}},
-         {{&InteractionLoop::step<EffectSet<1, 1, 0, 0>>, &InteractionLoop::step<EffectSet<1, 1, 0, 1>>},
-          {&InteractionLoop::step<EffectSet<1, 1, 1, 0>>, &InteractionLoop::step<EffectSet<1, 1, 1, 1>>}}}};
+        {{&InteractionLoop::step<EffectSet<0, 0, 0, 0>>, &InteractionLoop::step<EffectSet<0, 1, 0, 0>>,
+          &InteractionLoop::step<EffectSet<0, 1, 0, 1>>},
+         {&InteractionLoop::step<EffectSet<0, 0, 1, 0>>, &InteractionLoop::step<EffectSet<0, 1, 1, 0>>,
+          &InteractionLoop::step<EffectSet<0, 1, 1, 1>>}},
+        {{&InteractionLoop::step<EffectSet<1, 0, 0, 0>>, &InteractionLoop::step<EffectSet<1, 1, 0, 0>>,
+          &InteractionLoop::step<EffectSet<1, 1, 0, 1>>},
+         {&InteractionLoop::step<EffectSet<1, 0, 1, 0>>, &InteractionLoop::step<EffectSet<1, 1, 1, 0>>,
+          &InteractionLoop::step<EffectSet<1, 1, 1, 1>>}}};
     if (generalKernel) {
         kernel_ = &InteractionLoop::step<AllEffects>;
         kernelName_ = "general";
     } else {
-        kernel_ = kernels[fx.adhesion][fx.friction][fx.normalViscosity][fx.tangentialViscosity];
+        const int tangential = fx.friction ? 1 + fx.tangentialViscosity : 0;
+        kernel_ = kernels[fx.adhesion][fx.normalViscosity][tangential];
         kernelName_ = fx.describe();
     }
 }
@@ -637,6 +640,17 @@ void InteractionLoop::sumWallLoads(Scene& s) {
         wall.area = s.boxLength((wall.axis + 1) % 3) * s.boxLength((wall.axis + 2) % 3);
     }
     for (int a = 0; a < 3; ++a) s.boxAtForces[a] = s.boxLength(a);
+}
+
+void InteractionLoop::save(StateWriter& w) const {
+    w.integer("interaction_loop.general_kernel", generalKernel);
+    w.integer("interaction_loop.wall_geometry", wallGeometry);
+    w.integer("interaction_loop.adopt_overlaps", adoptOverlaps);
+}
+void InteractionLoop::load(StateReader& r) {
+    generalKernel = r.integer("interaction_loop.general_kernel") != 0;
+    wallGeometry = r.integer("interaction_loop.wall_geometry") != 0;
+    adoptOverlaps = r.integer("interaction_loop.adopt_overlaps") != 0;
 }
 
 }  // namespace healdem

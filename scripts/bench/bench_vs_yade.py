@@ -60,6 +60,11 @@ def worker(cfg):
     import healdem
 
     pos, radii, box = read_packing_arrays(cfg["packing"], cfg["tile"])
+    if cfg.get("shuffle"):  # particle indices in random order (the order YADE's makeCloud gives)
+        import numpy as np
+
+        order = np.random.default_rng(1).permutation(len(pos))
+        pos, radii = pos[order], radii[order]
     s = healdem.Scene()
     s.log = None
     s.add_material(healdem.HealMat(**cfg["material"]))
@@ -67,7 +72,7 @@ def worker(cfg):
     s.set_periodic(box)
     s.dt = cfg["dt"]
     s.threads = cfg["threads"]
-    collider = healdem.Collider()
+    collider = healdem.Collider(rebuild_every=cfg.get("rebuild_every", 0))
     s.engines = [healdem.ForceResetter(), collider, healdem.InteractionLoop(), healdem.NewtonIntegrator()]
     s.run(cfg["warmup"])
     rebuilds0 = collider.rebuilds
@@ -87,9 +92,17 @@ def worker(cfg):
     }
 
 
-def run_worker(cfg):
-    out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(cfg)], capture_output=True, text=True,
-                         check=True)
+def run_worker(cfg, busy=False):
+    """One configuration in a fresh process; with `busy`, another process keeps one core busy
+    meanwhile (a shared machine, or a sweep running beside it)."""
+    hog = subprocess.Popen([sys.executable, "-c", "while True: pass"]) if busy else None
+    try:
+        out = subprocess.run([sys.executable, __file__, "--worker", json.dumps(cfg)], capture_output=True,
+                             text=True, check=True)
+    finally:
+        if hog:
+            hog.kill()
+            hog.wait()
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
@@ -148,6 +161,14 @@ def main():
     tiles = (1, 2) if args.quick else (1, 2, 4)
     runs = {key: [] for key in ("yade1", "yade2", "healdem1", "healdem2", "lammps1", "lammps2")}
     runs |= {f"effects:{name}": [] for name in EFFECT_SETS} | {f"tile:{tile}": [] for tile in tiles}
+    # The engine review's cases (doc/performance.md "Order, rebuilds, a busy machine"), on 1 and 2
+    # threads: particle indices shuffled, at N = 1728 and tiled 4^3 (1.1e5); the tiled packing in
+    # its file order; a rebuild every 10 steps; another process busy on one core.
+    big = 2 if args.quick else 4
+    cases = {"shuffled": {"shuffle": True}, f"tile{big}": {"tile": big},
+             f"tile{big} shuffled": {"tile": big, "shuffle": True}, "rebuild every 10": {"rebuild_every": 10},
+             "busy core": {"busy": True}}
+    runs |= {f"case:{name}:{t}": [] for name in cases for t in (1, 2)}
     for _ in range(args.rounds):
         for threads in (1, 2):
             runs[f"yade{threads}"].append(run_yade(args, threads))
@@ -157,6 +178,11 @@ def main():
             runs[f"effects:{name}"].append(run_worker(cfg(material)))
         for tile in tiles:
             runs[f"tile:{tile}"].append(run_worker(cfg(tile=tile, steps=max(200, args.steps // tile**3))))
+        for name, case in cases.items():
+            for threads in (1, 2):
+                c = cfg(threads=threads, tile=case.get("tile", 1), steps=max(200, args.steps // case.get("tile", 1)**3))
+                c |= {k: v for k, v in case.items() if k in ("shuffle", "rebuild_every")}
+                runs[f"case:{name}:{threads}"].append(run_worker(c, busy=case.get("busy", False)))
 
     def pick(key):
         got = [r for r in runs[key] if r]
@@ -192,6 +218,13 @@ def main():
         print(f"N = {r['n_particles']}: {r['ns_per_particle_step']:.1f} ns/particle-step, "
               f"peak {r['peak_bytes_per_particle']:.0f} bytes/particle ({r['steps']} steps; rounds "
               f"{fmt(r['rounds'])} ms/step)")
+    results["cases"] = {}
+    for name in cases:
+        r1, r2 = pick(f"case:{name}:1"), pick(f"case:{name}:2")
+        results["cases"][name] = {1: r1, 2: r2}
+        print(f"{name} (N = {r1['n_particles']}): 1 thread {r1['ms_per_step_median']:.4f} ms/step, 2 threads "
+              f"{r2['ms_per_step_median']:.4f} ms/step (2 vs 1: {r1['ms_per_step_median'] / r2['ms_per_step_median']:.2f}x;"
+              f" rounds {fmt(r1['rounds'])} / {fmt(r2['rounds'])})")
     if args.out:
         args.out.write_text(json.dumps(results, indent=1) + "\n")
     y1 = results["yade"][1]

@@ -151,7 +151,8 @@ def main():
 
     def cfg(material=None, threads=1, tile=1, steps=None):
         return {"packing": str(args.packing), "tile": tile, "material": material or {}, "threads": threads,
-                "dt": args.dt, "warmup": args.warmup, "steps": steps or args.steps, "reps": args.reps}
+                "dt": args.dt, "warmup": max(200, args.warmup // tile**3), "steps": steps or args.steps,
+                "reps": args.reps}
 
     print(f"machine: {platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cores; "
           f"dt = {args.dt}, {args.steps} timed steps x {args.reps} after {args.warmup} warm-up, {args.rounds} rounds")

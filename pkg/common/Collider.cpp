@@ -26,7 +26,11 @@ void Collider::start(Scene& scene) {
     requireRebuildEvery(rebuildEvery);
     checkCell(scene);
     if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
-    if (needsRebuild(scene)) build(scene);
+    if (needsRebuild(scene)) {
+        build(scene);
+    } else {
+        buildNear(scene);  // walls may have been set or moved since (and state files do not keep it)
+    }
     lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, 0});
 }
 
@@ -48,6 +52,7 @@ void Collider::checkCell(const Scene& scene) const {
 }
 
 void Collider::recheck(Scene& scene) {
+    buildNear(scene);  // a wall moved by hand
     if (skin == builtSkin_) return;
     if (skin == 0) {
         skin = builtSkin_;  // auto: the skin the first start chose
@@ -84,7 +89,30 @@ void Collider::action(Scene& scene) {
         scene.serial([&] { reportUnstable(scene); });
         return;
     }
-    if (stale || (rebuildEvery > 0 && me.since >= rebuildEvery)) scene.serial([&] { build(scene); });
+    if (stale || (rebuildEvery > 0 && me.since >= rebuildEvery)) {
+        scene.serial([&] { build(scene); });
+        return;
+    }
+    for (std::size_t w = 0; w < scene.walls.size(); ++w)
+        if (std::abs(scene.walls[w].position - nearWall_[w]) > builtSkin_ / 2) {
+            scene.serial([&] { buildNear(scene); });
+            return;
+        }
+}
+
+void Collider::buildNear(Scene& scene) {
+    const Particles& p = scene.particles;
+    nearWall_.resize(scene.walls.size());
+    for (std::size_t w = 0; w < scene.walls.size(); ++w) {
+        const Wall& wall = scene.walls[w];
+        WallContacts& wc = scene.wallContacts[w];
+        wc.near.clear();
+        for (std::size_t i = 0; i < p.size(); ++i)
+            if ((refPos_[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i] < builtSkin_)
+                wc.near.push_back(static_cast<std::int32_t>(i));
+        wc.nearLoad.assign(wc.near.size(), 0);
+        nearWall_[w] = wall.position;
+    }
 }
 
 template <bool box>
@@ -237,6 +265,7 @@ void Collider::build(Scene& scene) {
     scene.contacts.merge(std::move(fresh), std::move(freshShift));
     refPos_ = p.pos;
     builtSkin_ = skin;
+    buildNear(scene);
     sinceBuild_ = 0;
     for (Lane& l : lanes_) l.since = 0;
     ++rebuilds_;

@@ -44,6 +44,11 @@ public:
     long rebuilds() const { return rebuilds_; }
     void build(Scene& scene);  // rebuild now
     void checkCell(const Scene& scene) const;  // the periodic cell holds one image per pair
+    // Each wall's Verlet list (WallContacts::near): the particles whose centre at the last build
+    // was less than a_i + skin from the wall as it stands now. It holds every particle that can
+    // touch the wall while no particle has moved more than skin/2 since the build and the wall no
+    // more than skin/2 since this list: the wall's load and contacts come from it alone.
+    void buildNear(Scene& scene);
 
 private:
     // What a thread's particles did: the largest squared displacement since the last build, the
@@ -60,6 +65,7 @@ private:
 
     std::vector<Vector3r> refPos_;  // positions at the last build
     Real builtSkin_ = 0;            // the skin of the last build (a new skin acts from the next one)
+    std::vector<Real> nearWall_;    // each wall's position when its near list was made [mm]
     long rebuilds_ = 0;
     long sinceBuild_ = 0;           // steps since the last build (between runs)
     // What each thread knows during a run: its particles' largest displacement (two slots,

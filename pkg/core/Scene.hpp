@@ -18,10 +18,14 @@
 
 namespace healdem {
 
-// Contact history of one wall with every particle (index = particle).
+// Contact history of one wall with every particle (index = particle), and the particles that may
+// touch it before the collider looks again (its Verlet list: ascending, each with the normal
+// force of its contact in the last step, 0 when not touching).
 struct WallContacts {
     std::vector<Real> deltaMax;
     std::vector<Vector3r> xi;  // empty unless the scene has friction
+    std::vector<std::int32_t> near;
+    std::vector<Real> nearLoad;
 };
 
 struct PeriodicCell {

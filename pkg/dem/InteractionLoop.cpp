@@ -299,7 +299,6 @@ void InteractionLoop::start(Scene& scene) {
     // needs δf: a NaN makes any reader of the loop's constants that would want it fail loudly
     // instead of reading the value for a12 = 1.
     for (HealPhys& u : unitPhys_) u.deltaF = std::numeric_limits<Real>::quiet_NaN();
-    wallLoad_.assign(scene.walls.size() * scene.particles.size(), 0);
     refreshPairConstants(scene);
     planTeam_ = 0;  // plan the threads' shares afresh in the first step
     recheck(scene);
@@ -586,17 +585,19 @@ void InteractionLoop::step(Scene& s) {
 template <class Fx>
 void InteractionLoop::wallForces(Scene& s) {
     Particles& p = s.particles;
-    const std::size_t n = p.size(), nw = s.walls.size();
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     const Scene::Range r = s.owned();
-    for (std::size_t w = 0; w < nw; ++w) {
+    for (std::size_t w = 0; w < s.walls.size(); ++w) {
         const Wall& wall = s.walls[w];
         WallContacts& wc = s.wallContacts[w];
-        for (std::size_t i = r.begin; i < r.end; ++i) {
-            Real& load = wallLoad_[w * n + i];
+        // The wall's Verlet list (Collider::buildNear), ascending: this thread's part of it.
+        const auto first = std::lower_bound(wc.near.begin(), wc.near.end(), static_cast<std::int32_t>(r.begin));
+        const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
+        for (auto it = first; it != last; ++it) {
+            const std::size_t i = static_cast<std::size_t>(*it);
+            Real& load = wc.nearLoad[it - wc.near.begin()];
             load = 0;
-            // Cheap rejection before the full geometry: most particles touch no wall.
             const Real gap = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i];
             if (gap >= 0) {
                 if (wc.deltaMax[i] != 0) {
@@ -624,15 +625,16 @@ void InteractionLoop::wallForces(Scene& s) {
 }
 
 void InteractionLoop::sumWallLoads(Scene& s) {
-    // Loads in particle order (deterministic), areas from the current box.
-    const std::size_t n = s.particles.size();
+    // Loads in particle order over each wall's Verlet list (deterministic: the particles off the
+    // list touch nothing), areas from the current box.
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
         Wall& wall = s.walls[w];
+        const WallContacts& wc = s.wallContacts[w];
         Real sum = 0;
         int count = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            sum += wallLoad_[w * n + i];
-            count += s.wallContacts[w].deltaMax[i] > 0;
+        for (std::size_t k = 0; k < wc.near.size(); ++k) {
+            sum += wc.nearLoad[k];
+            count += wc.deltaMax[wc.near[k]] > 0;
         }
         wall.load = sum;
         wall.loadPosition = wall.position;

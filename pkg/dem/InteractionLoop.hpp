@@ -123,7 +123,6 @@ private:
     std::vector<CrossHalo> halo_;            // per halo slot
     std::unique_ptr<CrossProgress[]> progress_;  // per thread
     std::vector<Lane> lanes_;                // per thread
-    std::vector<Real> wallLoad_;  // per (wall, particle): f_n of that contact
 };
 
 }  // namespace healdem

@@ -67,3 +67,30 @@ def test_prescribed_motion_follows_its_schedule():
     assert s.wall("x+").velocity == pytest.approx((motion(s.time) - motion(s.time - s.dt)) / s.dt, rel=1e-9)
     box0 = t["box_x"][0]
     np.testing.assert_allclose(t["strain_x"], (box0 - t["box_x"]) / box0)
+
+
+def test_a_wall_driven_onto_a_resting_sphere_finds_it_at_the_step_it_touches():
+    """The wall loads come from each wall's Verlet list (Collider): a wall that moves towards a
+    sphere far beyond the skin must refresh it in time. The contact starts at the first step at
+    which the wall, moving at v from x0, has passed x_sphere + a (computed here, not by the engine)."""
+    import math
+
+    s = healdem.Scene()
+    s.add_material(healdem.HealMat(kc=0.0, mu=0.0))
+    s.add_spheres([[0.05, 0.05, 0.05]], [0.005])
+    s.set_box([0, 0, 0], [0.1, 0.1, 0.1])
+    s.engines = engines()
+    s.log = None
+    s.dt = 5e-6
+    x0, v = 0.1, -0.5                                   # 0.5 mm/µs: 2.5e-6 mm per step, skin 1e-3
+    s.wall("x+").set_motion(healdem.Schedule.linear(x0, v, 0.0))
+    contact_steps = []
+    for _ in range(20000):
+        s.run(1)
+        if s.wall("x+").contacts:
+            contact_steps.append(s.step)
+            break
+    # the loop loads the wall at its position x(t) of step k-1 -> first k with x0 + v (k-1) dt < 0.055
+    first = math.floor((0.055 - x0) / (v * s.dt)) + 2
+    assert contact_steps and abs(contact_steps[0] - first) <= 1, (contact_steps, first)
+    assert s.engines[1].rebuilds <= 2                   # found by the wall's list, not by pair rebuilds

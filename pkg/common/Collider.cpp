@@ -66,8 +66,7 @@ void Collider::action(Scene& scene) {
     ++me.since;
     me.tick ^= 1;
     const Scene::Range r = scene.owned();
-    const bool box = !scene.walls.empty();
-    me.seen[me.tick] = box ? watch<true>(scene, r.begin, r.end) : watch<false>(scene, r.begin, r.end);
+    me.seen[me.tick] = watch(scene, r.begin, r.end);
     scene.barrier();
     Watch all;
     for (int t = 0; t < scene.team(); ++t) {
@@ -75,17 +74,12 @@ void Collider::action(Scene& scene) {
         all.moved2 = std::max(all.moved2, w.moved2);
         all.speed2 = std::max(all.speed2, w.speed2);
         all.sum += w.sum;
-        all.lo = all.lo.cwiseMin(w.lo);
-        all.hi = all.hi.cwiseMax(w.hi);
     }
     const Real halfSkin2 = builtSkin_ * builtSkin_ / 4;
     const bool stale = all.moved2 > halfSkin2;
-    // Unstable: a non-finite position, a centre on or outside a wall, or a particle that moved
-    // more than half the skin in the last step (|v| Δt > skin/2).
-    bool sane = std::isfinite(all.sum) && !(all.speed2 * scene.dt * scene.dt > halfSkin2);
-    for (const Wall& w : scene.walls)
-        sane = sane && (w.side < 0 ? all.lo[w.axis] > w.position : all.hi[w.axis] < w.position);
-    if (!sane) {
+    // Unstable: a non-finite position, or a particle that moved more than half the skin in the
+    // last step (|v| Δt > skin/2).
+    if (!std::isfinite(all.sum) || all.speed2 * scene.dt * scene.dt > halfSkin2) {
         scene.serial([&] { reportUnstable(scene); });
         return;
     }
@@ -115,7 +109,6 @@ void Collider::buildNear(Scene& scene) {
     }
 }
 
-template <bool box>
 Collider::Watch Collider::watch(const Scene& scene, std::size_t begin, std::size_t end) const {
     const Vector3r* pos = scene.particles.pos.data();
     const Vector3r* vel = scene.particles.vel.data();
@@ -126,10 +119,6 @@ Collider::Watch Collider::watch(const Scene& scene, std::size_t begin, std::size
         w.moved2 = std::max(w.moved2, d2);
         w.speed2 = std::max(w.speed2, vel[i].squaredNorm());
         w.sum += d2;
-        if (box) {
-            w.lo = w.lo.cwiseMin(pos[i]);
-            w.hi = w.hi.cwiseMax(pos[i]);
-        }
     }
     return w;
 }
@@ -152,7 +141,7 @@ bool Collider::needsRebuild(const Scene& scene) const {
     const std::size_t n = scene.particles.size();
     if (refPos_.size() != n) return true;
     if (rebuildEvery > 0 && sinceBuild_ >= rebuildEvery) return true;
-    return watch<false>(scene, 0, n).moved2 > builtSkin_ * builtSkin_ / 4 || skin != builtSkin_;
+    return watch(scene, 0, n).moved2 > builtSkin_ * builtSkin_ / 4 || skin != builtSkin_;
 }
 
 void Collider::build(Scene& scene) {

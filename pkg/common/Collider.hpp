@@ -5,13 +5,13 @@
 // Cost: linear in N for a build (counting sort into cells), linear for the displacement check.
 //
 // The displacement check, which reads every position every step, also watches the run: a
-// non-finite position, a centre outside a wall, or a particle that moved more than half the skin
-// in one step (|v| Δt > skin/2, about δ*: no contact is resolved at that speed) stops it at once
-// (Scene::unstable), before the step's forces are computed from it. Non-finite forces and
+// non-finite position or a particle that moved more than half the skin in one step (|v| Δt >
+// skin/2, about δ*: no contact is resolved at that speed) stops it at once (Scene::unstable),
+// before the step's forces are computed from it. (A centre beyond a wall is found by the
+// InteractionLoop on the wall's Verlet list, which holds every particle that can reach it.) Non-finite forces and
 // velocities reach the positions within the step they arise (leapfrog), so they are caught at
 // the next step.
 #pragma once
-#include <limits>
 #include <vector>
 
 #include "../core/Engine.hpp"
@@ -52,13 +52,11 @@ public:
 
 private:
     // What a thread's particles did: the largest squared displacement since the last build, the
-    // sum of all of them (non-finite once any position is), the largest squared speed (the last
-    // step moved each particle by vel Δt) and their bounding box.
+    // sum of all of them (non-finite once any position is) and the largest squared speed (the
+    // last step moved each particle by vel Δt).
     struct Watch {
         Real moved2 = 0, sum = 0, speed2 = 0;
-        Vector3r lo = Vector3r::Constant(std::numeric_limits<Real>::infinity()), hi = -lo;
     };
-    template <bool box>
     Watch watch(const Scene& scene, std::size_t begin, std::size_t end) const;
     bool needsRebuild(const Scene& scene) const;
     [[noreturn]] void reportUnstable(const Scene& scene) const;

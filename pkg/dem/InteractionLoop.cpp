@@ -300,6 +300,7 @@ void InteractionLoop::start(Scene& scene) {
     // instead of reading the value for a12 = 1.
     for (HealPhys& u : unitPhys_) u.deltaF = std::numeric_limits<Real>::quiet_NaN();
     refreshPairConstants(scene);
+    crossed_.assign(scene.threads, 0);
     planTeam_ = 0;  // plan the threads' shares afresh in the first step
     recheck(scene);
     if (scene.placedByHand()) checkInitialOverlaps(scene);
@@ -598,7 +599,9 @@ void InteractionLoop::wallForces(Scene& s) {
             const std::size_t i = static_cast<std::size_t>(*it);
             Real& load = wc.nearLoad[it - wc.near.begin()];
             load = 0;
-            const Real gap = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i];
+            const Real inside = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign();
+            if (!(inside > 0)) crossed_[s.rank()] = 1;  // reported by sumWallLoads (a serial part)
+            const Real gap = inside - p.radius[i];
             if (gap >= 0) {
                 if (wc.deltaMax[i] != 0) {
                     wc.deltaMax[i] = 0;
@@ -625,6 +628,13 @@ void InteractionLoop::wallForces(Scene& s) {
 }
 
 void InteractionLoop::sumWallLoads(Scene& s) {
+    for (char& c : crossed_)
+        if (c) {
+            c = 0;
+            std::size_t i;
+            std::string what;
+            if (s.findUnstable(i, what)) s.unstable(i, what);
+        }
     // Loads in particle order over each wall's Verlet list (deterministic: the particles off the
     // list touch nothing), areas from the current box.
     for (std::size_t w = 0; w < s.walls.size(); ++w) {

@@ -123,6 +123,7 @@ private:
     std::vector<CrossHalo> halo_;            // per halo slot
     std::unique_ptr<CrossProgress[]> progress_;  // per thread
     std::vector<Lane> lanes_;                // per thread
+    std::vector<char> crossed_;              // per thread: a centre on or beyond a wall this step
 };
 
 }  // namespace healdem

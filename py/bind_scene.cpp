@@ -317,7 +317,9 @@ adopt_overlaps=True starts overlaps found at the first run as contacts loaded to
         .def_readwrite("adopt_overlaps", &InteractionLoop::adoptOverlaps,
                        "start the virgin overlaps of a configuration placed by hand as contacts loaded to "
                        "min(delta, delta*) instead of refusing them (contacts a run makes start virgin)")
-        .def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use");
+        .def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use")
+        .def_property_readonly("rebalances", &InteractionLoop::rebalances,
+                               "times the threads' shares were checked against their measured speeds [-]");
 
     py::class_<Scene, std::shared_ptr<Scene>>(m, "Scene", R"doc(
 Particles, materials, walls, an optional periodic cell and the engine list.

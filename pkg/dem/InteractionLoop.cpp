@@ -489,7 +489,8 @@ void InteractionLoop::planBlocks(Scene& scene) {
     halo_.resize(haloJ_.size());
     // Fresh progress and generations together, so that no earlier step's progress looks current.
     progress_ = std::make_unique<CrossProgress[]>(team);
-    lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
+    lanes_.assign(team, Lane{0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
+    if (meters_.size() != static_cast<std::size_t>(team)) meters_.assign(team, Meter());
     planVersion_ = c.version;
     planTeam_ = team;
 }
@@ -502,9 +503,11 @@ void InteractionLoop::rebalance(Scene& scene) {
     std::vector<double> speed(team);
     double total = 0;
     for (int t = 0; t < team; ++t) {
-        speed[t] = planWork_[t] / std::max(lanes_[t].busy - lanes_[t].waited, 1e-9);
+        speed[t] = meters_[t].work / std::max(meters_[t].busy - meters_[t].waited, 1e-9);
         total += speed[t];
     }
+    meters_.assign(team, Meter());
+    ++rebalances_;
     // A floor of a tenth of an equal share, so that a thread left without work (speed 0) gets
     // some again.
     std::vector<double> f(team);
@@ -515,11 +518,7 @@ void InteractionLoop::rebalance(Scene& scene) {
         change = std::max(change, std::abs(f[t] / sum - fraction_[t]));
         fraction_[t] = f[t] / sum;
     }
-    if (change > 0.005) {
-        planBlocks(scene);
-    } else {
-        for (Lane& l : lanes_) l.busy = l.waited = 0;
-    }
+    if (change > 0.005) planBlocks(scene);
 }
 
 template <class Fx>
@@ -547,7 +546,8 @@ void InteractionLoop::step(Scene& s) {
         return;
     }
     const int t = s.rank();
-    if (lanes_[t].generation % kRebalanceEvery == kRebalanceEvery - 1 && !s.serial([&] { rebalance(s); })) return;
+    // Every kRebalanceEvery steps (counted across plans, alike on every thread).
+    if (meters_[t].steps == kRebalanceEvery && !s.serial([&] { rebalance(s); })) return;
     const double started = omp_get_wtime();
     Lane& lane = lanes_[t];
     ++lane.generation;
@@ -575,7 +575,12 @@ void InteractionLoop::step(Scene& s) {
     blockSum<Fx>(v, blockPair_[t], blockPair_[t + 1], crossSlot_.data(), crossI_.data(), intake, phys, last);
     intake.finish();
     wallForces<Fx>(s);
-    lane.busy += omp_get_wtime() - started;
+    Meter& meter = meters_[t];
+    ++meter.steps;
+    meter.work += planWork_[t];
+    meter.busy += omp_get_wtime() - started;
+    meter.waited += lane.waited;
+    lane.waited = 0;
     if (s.walls.empty()) {
         if (t == 0) sumWallLoads(s);  // only the box edges: nothing to wait for
     } else {

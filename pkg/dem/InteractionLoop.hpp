@@ -70,6 +70,7 @@ public:
     void load(StateReader& r) override;
 
     std::string kernelName() const { return kernelName_; }
+    long rebalances() const { return rebalances_; }  // times the shares were checked against the speeds
 
 private:
     template <class Fx>
@@ -95,14 +96,22 @@ private:
     // Several threads (InteractionLoop.cpp, planBlocks). Cross entries e: the cross pairs sorted
     // by (j, i), the order in which j's owner adds their j sides.
     struct alignas(64) Lane {
-        std::uint64_t generation = 0;      // steps run by this thread (the same on all threads)
-        double busy = 0, waited = 0;       // seconds in this loop, and of them waiting, since the plan
+        std::uint64_t generation = 0;      // steps run by this thread since the plan (the same on all)
+        double waited = 0;                 // seconds waiting in this step
         std::vector<std::uint64_t> seen;   // the last `done` read from each thread
         std::vector<std::uint64_t> seenPacked;  // the last `packed` read from each thread
         std::vector<Deferred> later;             // j sides kept until j's entries are in
     };
+    // What each thread did since the last rebalance, across plans (a rebuild re-plans, often
+    // every few steps): steps, planned work done, seconds in this loop, and of them waiting.
+    struct alignas(64) Meter {
+        std::uint64_t steps = 0;
+        double work = 0, busy = 0, waited = 0;
+    };
     void planBlocks(Scene& scene);
     void rebalance(Scene& scene);
+    std::vector<Meter> meters_;  // per thread
+    long rebalances_ = 0;
     int planTeam_ = 0;
     std::uint64_t planVersion_ = ~std::uint64_t(0);
     std::vector<double> fraction_;           // per thread: its target share of the work

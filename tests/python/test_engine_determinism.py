@@ -124,3 +124,13 @@ def test_save_and_resume_is_bit_identical(tmp_path):
     np.testing.assert_array_equal(uninterrupted.contact_pairs, resumed.contact_pairs)
     np.testing.assert_array_equal(uninterrupted.contact_delta_max, resumed.contact_delta_max)
     np.testing.assert_array_equal(uninterrupted.contact_xi, resumed.contact_xi)
+
+
+def test_rebalancing_works_with_a_rebuild_every_few_steps():
+    """The shares follow the threads' measured speeds every 256 steps, counted across the re-plans
+    that every rebuild makes (counted per plan, they never reached 256 with a rebuild every 10)."""
+    s = periodic_packing(velocity=0.05, collider=healdem.Collider(rebuild_every=10))
+    s.threads = 2
+    s.run(1100)
+    assert s.engines[1].rebuilds >= 100
+    assert s.engines[2].rebalances == 1100 // 257

@@ -6,14 +6,9 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
-#include <linux/futex.h>
 #include <omp.h>
-#include <sys/syscall.h>
-#include <unistd.h>
-
-#include <climits>
-#include <ctime>
 
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
@@ -175,47 +170,28 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
     }
 }
 
-// Waiting for another thread: spin for a bounded time (it is usually a matter of ns to µs),
-// then sleep on the publisher's futex until it publishes, so that a thread never burns a core
-// that another process needs (a sweep of many runs, a shared machine).
-constexpr int kSpins = 4000;  // about 20-50 µs of pause instructions
-
-void futexWait(std::atomic<std::uint32_t>& word, std::uint32_t seen) {
-    const timespec oneMs{0, 1000000};  // woken by the publisher; the timeout only bounds a lost wake-up
-    ::syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&word), FUTEX_WAIT_PRIVATE, seen, &oneMs, nullptr, 0);
-}
-
-// Publish `value` on one of p's counters; wake any thread that sleeps on it. The store and the
-// load of `sleepers` are sequentially consistent, as are the waiter's increment and load below:
-// either the publisher sees the sleeper, or the sleeper sees the value.
-HEALDEM_INLINE void publish(CrossProgress& p, std::atomic<std::uint64_t>& counter, std::uint64_t value) {
-    counter.store(value, std::memory_order_seq_cst);
-    if (p.sleepers.load(std::memory_order_seq_cst) != 0) {
-        p.bell.fetch_add(1, std::memory_order_seq_cst);
-        ::syscall(SYS_futex, reinterpret_cast<std::uint32_t*>(&p.bell), FUTEX_WAKE_PRIVATE, INT_MAX, nullptr, nullptr, 0);
+// Wait a moment for another thread to finish what this one needs next: spin at first (it is
+// usually a matter of ns), then yield the core (more threads than cores).
+HEALDEM_INLINE void relax(int spins) {
+    if (spins > 2000) {
+        std::this_thread::yield();
+        return;
     }
+#if defined(__x86_64__) || defined(__i386__)
+    __builtin_ia32_pause();
+#endif
 }
 
-// Wait until `published` (a counter of p) reaches `need` (seen: the last value read, kept to
-// spare the other core's cache line); the time spent waiting is added to `waited` [s].
-HEALDEM_INLINE void await(CrossProgress& p, const std::atomic<std::uint64_t>& published, std::uint64_t need,
-                          std::uint64_t& seen, double& waited) {
+// Wait until `published` reaches `need` (seen: the last value read, kept to spare the other
+// core's cache line); the time spent waiting is added to `waited` [s].
+HEALDEM_INLINE void await(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen,
+                          double& waited) {
     if (seen >= need) return;
     seen = published.load(std::memory_order_acquire);
     if (seen >= need) return;
     const double t0 = omp_get_wtime();
-    for (int spins = 0; seen < need && spins < kSpins; ++spins) {
-#if defined(__x86_64__) || defined(__i386__)
-        __builtin_ia32_pause();
-#endif
-        seen = published.load(std::memory_order_acquire);
-    }
-    while (seen < need) {
-        p.sleepers.fetch_add(1, std::memory_order_seq_cst);
-        const std::uint32_t bell = p.bell.load(std::memory_order_seq_cst);
-        seen = published.load(std::memory_order_seq_cst);
-        if (seen < need) futexWait(p.bell, bell);
-        p.sleepers.fetch_sub(1, std::memory_order_seq_cst);
+    for (int spins = 0; seen < need; ++spins) {
+        relax(spins);
         seen = published.load(std::memory_order_acquire);
     }
     waited += omp_get_wtime() - t0;
@@ -231,7 +207,7 @@ struct CrossIntake {
     const std::int32_t* entryJ;
     const std::int32_t* owner;
     const CrossSideJ* out;
-    CrossProgress* progress;
+    const CrossProgress* progress;
     Vector3r *force, *torque;
     std::size_t e, end;
     std::uint64_t generation;
@@ -265,7 +241,7 @@ struct CrossIntake {
             if (seen[u] < need) seen[u] = progress[u].done.load(std::memory_order_acquire);
             if (seen[u] < need) {
                 if (!wait || entryJ[e] > q) break;
-                await(progress[u], progress[u].done, need, seen[u], waited);
+                await(progress[u].done, need, seen[u], waited);
             }
             force[entryJ[e]] -= out[e].f;
             if (Fx::friction) torque[entryJ[e]] -= out[e].minusQj;
@@ -296,7 +272,7 @@ HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int
         const std::int32_t e = mine[n];
         const std::int32_t u = entryJOwner[e];
         const std::int32_t slot = entryHalo[e];
-        await(progress[u], progress[u].packed, generation << 32 | (slot + 1), seenPacked[u], waited);
+        await(progress[u].packed, generation << 32 | (slot + 1), seenPacked[u], waited);
         CrossSideI& r = outI[e];
         Vector3r qj;
         const CrossHalo& h = halo[slot];
@@ -304,9 +280,9 @@ HEALDEM_INLINE void produceEntries(const PairView& v, const std::vector<std::int
                                    last, r.f, r.qi, qj);
         outJ[e].f = r.touching ? r.f : Vector3r::Zero();
         if (Fx::friction) outJ[e].minusQj = r.touching ? Vector3r(-qj) : Vector3r::Zero();
-        if ((n & 63) == 63) publish(progress[t], progress[t].done, generation << 32 | (e + 1));
+        if ((n & 63) == 63) progress[t].done.store(generation << 32 | (e + 1), std::memory_order_release);
     }
-    publish(progress[t], progress[t].done, generation << 32 | nEntries);
+    progress[t].done.store(generation << 32 | nEntries, std::memory_order_release);
 }
 
 }  // namespace
@@ -585,9 +561,9 @@ void InteractionLoop::step(Scene& s) {
         h.pos = p.pos[j];
         if (velocity) h.vel = p.vel[j];
         if (Fx::friction) h.angVel = p.angVel[j];
-        if ((q & 15) == 15) publish(progress_[t], packed, lane.generation << 32 | (q + 1));
+        if ((q & 15) == 15) packed.store(lane.generation << 32 | (q + 1), std::memory_order_release);
     }
-    publish(progress_[t], packed, lane.generation << 32 | haloJ_.size());
+    packed.store(lane.generation << 32 | haloJ_.size(), std::memory_order_release);
     // 2. This thread's cross entries, published as they are done.
     produceEntries<Fx>(v, produce_[t], entryPair_.data(), entryJOwner_.data(), entryHalo_.data(), halo_.data(),
                        crossI_.data(), crossJ_.data(), progress_.get(), t, lane.generation, entryPair_.size(),

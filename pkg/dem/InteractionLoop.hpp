@@ -46,11 +46,8 @@ struct Deferred {
 
 // What a thread has published this step, each as generation << 32 | bound: of the cross entries
 // it computes, those below `done` are done; of the halo slots it packs, those below `packed`.
-// A thread that has waited a while sleeps on `bell` (a futex word) and counts itself in
-// `sleepers`; a publisher that finds sleepers rings it (InteractionLoop.cpp, publish/await).
 struct alignas(64) CrossProgress {
     std::atomic<std::uint64_t> done{0}, packed{0};
-    std::atomic<std::uint32_t> bell{0}, sleepers{0};
 };
 
 class InteractionLoop : public Engine {

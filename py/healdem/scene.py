@@ -60,7 +60,9 @@ def _get_engines(self):
 
 
 def _set_engines(self, engines):
-    self._engines = list(engines) if isinstance(engines, collections.abc.Iterable) else engines
+    if not isinstance(engines, collections.abc.Iterable):
+        raise TypeError(f"scene.engines = {engines!r} is invalid: must be a list of healdem engines")
+    self._engines = list(engines)
 
 
 def run(self, steps: int | None = None, until=None, check_every: int = 1000, progress: bool | None = None):

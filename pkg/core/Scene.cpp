@@ -396,7 +396,11 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
     halted_ = false;
     error_ = nullptr;
     if (threads == 1) {
-        runSteps(steps, poll, checkEvery);
+        try {  // an engine's error (an unstable step) ends the run like one in a serial part
+            runSteps(steps, poll, checkEvery);
+        } catch (...) {
+            error_ = std::current_exception();
+        }
     } else {
         // One parallel region for the whole run: a fork and join costs several µs here, a step
         // of a few thousand particles some tens (doc/performance.md).

@@ -142,6 +142,8 @@ def test_a_wall_driven_through_the_particles_stops_the_run_at_once(threads):
     with pytest.raises(healdem.UnstableRunError, match=r"at step 1 .* has crossed wall x\+"):
         s.run(100)
     assert s.step == 1 and wall.position < s.pos[k, 0]
+    with pytest.raises(healdem.UnstableRunError, match=r"at step 1 .* has crossed wall x\+"):
+        s.run(1)                                     # the state it left says so again
 
 
 # ---- no silent wrong results -------------------------------------------------------------------

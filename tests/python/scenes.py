@@ -8,6 +8,17 @@ import healdem
 BENCH = pathlib.Path(__file__).resolve().parents[2] / "scripts" / "data" / "packing_1728_periodic.txt"
 
 
+def with_checksum(data):
+    """A state file's bytes with its trailing FNV-1a 64 checksum made anew (doc/state-format.md),
+    for tests that edit a file and want it refused for its content, not its checksum."""
+    import struct
+
+    h = 1469598103934665603
+    for b in data[:-8]:
+        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
+    return bytes(data[:-8]) + struct.pack("<Q", h)
+
+
 def read_packing(path=BENCH):
     """Positions (N,3), radii (N,) and periodic box (3,) of a packing file in the reference format (scripts/data/README.md)."""
     with open(path) as f:

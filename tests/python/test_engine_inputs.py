@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import healdem
-from scenes import engines, lattice_in_box, periodic_packing
+from scenes import engines, lattice_in_box, periodic_packing, with_checksum
 
 
 def two_spheres(distance, material=None):
@@ -249,13 +249,6 @@ def test_saved_walls_keep_their_modes(tmp_path):
     assert back.wall("y-").motion(0.25) == pytest.approx(0.0025)
 
 
-def fnv1a(data):
-    h = 1469598103934665603
-    for b in data:
-        h = ((h ^ b) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
-    return h
-
-
 def test_state_file_without_the_optional_settled_field_loads(state_file):
     """Files written before `scene.settled` was appended (healdem 0.1.0) still load: the field is
     optional, and without it the configuration counts as placed by hand."""
@@ -265,9 +258,7 @@ def test_state_file_without_the_optional_settled_field_loads(state_file):
     at = data.rfind(field)
     assert at > 0 and at + len(field) + 8 == len(data) - 8, "scene.settled must be the last field"
     body = data[20:at]
-    old = data[:8] + data[8:12] + struct.pack("<Q", len(body)) + body
-    old += struct.pack("<Q", fnv1a(old))
-    state_file.write_bytes(old)
+    state_file.write_bytes(with_checksum(data[:12] + struct.pack("<Q", len(body)) + body + bytes(8)))
     back = healdem.Scene.load(str(state_file))
     assert back.n == 1728 and back.step == 20
     back.log = None

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import healdem
-from scenes import engines, lattice_in_box, periodic_packing
+from scenes import engines, lattice_in_box, periodic_packing, with_checksum
 
 
 def box_scene(**kw):
@@ -335,12 +335,7 @@ def test_state_files_with_impossible_structure_are_refused(tmp_path):
     name = b"wall.ints"
     at = data.find(struct.pack("<H", len(name)) + name) + 2 + len(name) + 9
     data[at:at + 8] = struct.pack("<q", 100000)      # axis of the first wall
-    body_end = len(data) - 8
-    h = 1469598103934665603
-    for byte in data[:body_end]:
-        h = ((h ^ byte) * 1099511628211) & 0xFFFFFFFFFFFFFFFF
-    data[body_end:] = struct.pack("<Q", h)
-    path.write_bytes(bytes(data))
+    path.write_bytes(with_checksum(data))
     with pytest.raises(RuntimeError, match="wall: bad axis or side"):
         healdem.Scene.load(str(path))
 

@@ -162,7 +162,7 @@ def main():
     tiles = (1, 2) if args.quick else (1, 2, 4)
     runs = {key: [] for key in ("yade1", "yade2", "healdem1", "healdem2", "lammps1", "lammps2")}
     runs |= {f"effects:{name}": [] for name in EFFECT_SETS} | {f"tile:{tile}": [] for tile in tiles}
-    # The engine review's cases (doc/performance.md "Order, rebuilds, a busy machine"), on 1 and 2
+    # The engine review's cases (doc/performance.md, run of 2026-12-16), on 1 and 2
     # threads: particle indices shuffled, at N = 1728 and tiled 4^3 (1.1e5); the tiled packing in
     # its file order; a rebuild every 10 steps; another process busy on one core.
     big = 2 if args.quick else 4

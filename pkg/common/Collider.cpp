@@ -32,6 +32,7 @@ void Collider::start(Scene& scene) {
         buildNear(scene);  // walls may have been set or moved since (and state files do not keep it)
     }
     lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, 0});
+    found_.resize(scene.threads);
 }
 
 void Collider::checkCell(const Scene& scene) const {
@@ -84,7 +85,11 @@ void Collider::action(Scene& scene) {
         return;
     }
     if (stale || (rebuildEvery > 0 && me.since >= rebuildEvery)) {
-        scene.serial([&] { build(scene); });
+        // In parallel: the cells on one thread, each thread the pairs of its particles, the
+        // list assembled on one thread (in particle order, whatever the thread count).
+        if (!scene.serial([&] { bin(scene); })) return;
+        search(scene, r.begin, r.end, found_[scene.rank()]);
+        scene.serial([&] { finish(scene); });
         return;
     }
     for (std::size_t w = 0; w < scene.walls.size(); ++w)
@@ -145,98 +150,109 @@ bool Collider::needsRebuild(const Scene& scene) const {
 }
 
 void Collider::build(Scene& scene) {
+    bin(scene);
+    found_.resize(1);
+    search(scene, 0, scene.particles.size(), found_[0]);
+    finish(scene);
+}
+
+void Collider::bin(Scene& scene) {
     const Particles& p = scene.particles;
     const std::size_t n = p.size();
     for (std::size_t i = 0; i < n; ++i)  // a cell index of a non-finite position is undefined
         if (!isFinite(p.pos[i])) scene.unstable(i, "has a non-finite position");
-    const bool periodic = scene.cell.enabled;
-    const Vector3r L = scene.cell.size;
+    Grid& g = grid_;
+    g.periodic = scene.cell.enabled;
+    g.L = scene.cell.size;
     const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
     Real h = 2 * aMax + skin;  // cell edge >= the longest listed distance
-
     // Cell grid over the periodic cell, or over the particles' bounding box.
-    Vector3r lo, extent;
-    if (periodic) {
-        lo.setZero();
-        extent = L;
+    if (g.periodic) {
+        g.lo.setZero();
+        g.extent = g.L;
     } else {
-        lo = p.pos[0];
+        g.lo = p.pos[0];
         Vector3r hi = p.pos[0];
         for (const Vector3r& x : p.pos) {
-            lo = lo.cwiseMin(x);
+            g.lo = g.lo.cwiseMin(x);
             hi = hi.cwiseMax(x);
         }
-        extent = (hi - lo).cwiseMax(Vector3r::Constant(h));
+        g.extent = (hi - g.lo).cwiseMax(Vector3r::Constant(h));
         // Keep the cell count near N at most (sparse scenes would otherwise waste memory).
-        while ((extent / h).array().floor().prod() > 8.0 * static_cast<Real>(n) + 27) h *= 1.5;
+        while ((g.extent / h).array().floor().prod() > 8.0 * static_cast<Real>(n) + 27) h *= 1.5;
     }
-    int nc[3];
-    for (int a = 0; a < 3; ++a) nc[a] = std::max(1, static_cast<int>(std::floor(extent[a] / h)));
-    auto cellCoord = [&](const Vector3r& x, int a) {
-        Real u = x[a] - lo[a];
-        if (periodic) u -= L[a] * std::floor(u / L[a]);
-        const int c = static_cast<int>(u / extent[a] * nc[a]);
-        return std::min(std::max(c, 0), nc[a] - 1);
-    };
-    const std::size_t nCells = static_cast<std::size_t>(nc[0]) * nc[1] * nc[2];
-    std::vector<std::int32_t> cellOf(n), cellStart(nCells + 1, 0), cellList(n);
+    for (int a = 0; a < 3; ++a) g.nc[a] = std::max(1, static_cast<int>(std::floor(g.extent[a] / h)));
+    const std::size_t nCells = static_cast<std::size_t>(g.nc[0]) * g.nc[1] * g.nc[2];
+    std::vector<std::int32_t> cellOf(n);
+    g.cellStart.assign(nCells + 1, 0);
+    g.cellList.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-        const Vector3r& x = p.pos[i];
-        cellOf[i] = (cellCoord(x, 0) * nc[1] + cellCoord(x, 1)) * nc[2] + cellCoord(x, 2);
-        ++cellStart[cellOf[i] + 1];
+        cellOf[i] = g.cellOf(p.pos[i]);
+        ++g.cellStart[cellOf[i] + 1];
     }
-    for (std::size_t c = 0; c < nCells; ++c) cellStart[c + 1] += cellStart[c];
-    {
-        std::vector<std::int32_t> fill(cellStart.begin(), cellStart.end() - 1);
-        for (std::size_t i = 0; i < n; ++i) cellList[fill[cellOf[i]]++] = static_cast<std::int32_t>(i);
-    }
+    for (std::size_t c = 0; c < nCells; ++c) g.cellStart[c + 1] += g.cellStart[c];
+    std::vector<std::int32_t> fill(g.cellStart.begin(), g.cellStart.end() - 1);
+    for (std::size_t i = 0; i < n; ++i) g.cellList[fill[cellOf[i]]++] = static_cast<std::int32_t>(i);
     // Neighbour offsets per axis, without duplicates when an axis has fewer than 3 cells.
-    std::vector<int> offsets[3];
     for (int a = 0; a < 3; ++a) {
+        g.offsets[a].clear();
         for (int d = -1; d <= 1; ++d) {
-            if (!periodic && nc[a] == 1 && d != 0) continue;
-            const int o = periodic ? ((d % nc[a]) + nc[a]) % nc[a] : d;
-            if (periodic && std::find(offsets[a].begin(), offsets[a].end(), o) != offsets[a].end()) continue;
-            offsets[a].push_back(o);
+            if (!g.periodic && g.nc[a] == 1 && d != 0) continue;
+            const int o = g.periodic ? ((d % g.nc[a]) + g.nc[a]) % g.nc[a] : d;
+            if (g.periodic && std::find(g.offsets[a].begin(), g.offsets[a].end(), o) != g.offsets[a].end()) continue;
+            g.offsets[a].push_back(o);
         }
     }
+}
 
-    std::vector<Pair> fresh;
-    std::vector<ImageShift> freshShift;
-    fresh.reserve(scene.contacts.size() + n);
-    freshShift.reserve(scene.contacts.size() + n);
+int Collider::Grid::coord(const Vector3r& x, int a) const {
+    Real u = x[a] - lo[a];
+    if (periodic) u -= L[a] * std::floor(u / L[a]);
+    const int c = static_cast<int>(u / extent[a] * nc[a]);
+    return std::min(std::max(c, 0), nc[a] - 1);
+}
+
+void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const {
+    // The candidate pairs (i, j > i) of i in [begin, end), sorted by (i, j); it throws nothing (it
+    // runs on every thread): a drift beyond the 32-bit shifts is kept for finish() to report.
+    const Particles& p = scene.particles;
+    const Grid& g = grid_;
+    out.pairs.clear();
+    out.shifts.clear();
+    out.drifted = -1;
     struct Candidate {
         Pair pair;
         ImageShift shift;
     };
     std::vector<Candidate> mine;
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = begin; i < end; ++i) {
         const Vector3r& xi = p.pos[i];
-        const int c[3] = {cellCoord(xi, 0), cellCoord(xi, 1), cellCoord(xi, 2)};
+        const int c[3] = {g.coord(xi, 0), g.coord(xi, 1), g.coord(xi, 2)};
         mine.clear();
-        for (int ox : offsets[0]) {
-            int cx = periodic ? (c[0] + ox) % nc[0] : c[0] + ox;
-            if (cx < 0 || cx >= nc[0]) continue;
-            for (int oy : offsets[1]) {
-                int cy = periodic ? (c[1] + oy) % nc[1] : c[1] + oy;
-                if (cy < 0 || cy >= nc[1]) continue;
-                for (int oz : offsets[2]) {
-                    int cz = periodic ? (c[2] + oz) % nc[2] : c[2] + oz;
-                    if (cz < 0 || cz >= nc[2]) continue;
-                    const int cell = (cx * nc[1] + cy) * nc[2] + cz;
-                    for (std::int32_t k = cellStart[cell]; k < cellStart[cell + 1]; ++k) {
-                        const std::int32_t j = cellList[k];
+        for (int ox : g.offsets[0]) {
+            const int cx = g.periodic ? (c[0] + ox) % g.nc[0] : c[0] + ox;
+            if (cx < 0 || cx >= g.nc[0]) continue;
+            for (int oy : g.offsets[1]) {
+                const int cy = g.periodic ? (c[1] + oy) % g.nc[1] : c[1] + oy;
+                if (cy < 0 || cy >= g.nc[1]) continue;
+                for (int oz : g.offsets[2]) {
+                    const int cz = g.periodic ? (c[2] + oz) % g.nc[2] : c[2] + oz;
+                    if (cz < 0 || cz >= g.nc[2]) continue;
+                    const int cell = (cx * g.nc[1] + cy) * g.nc[2] + cz;
+                    for (std::int32_t k = g.cellStart[cell]; k < g.cellStart[cell + 1]; ++k) {
+                        const std::int32_t j = g.cellList[k];
                         if (j <= static_cast<std::int32_t>(i)) continue;
                         Vector3r r = xi - p.pos[j];
                         Candidate cand{{static_cast<std::int32_t>(i), j}, {{0, 0, 0}}};
-                        if (periodic) {
+                        if (g.periodic) {
                             for (int a = 0; a < 3; ++a) {
-                                const Real s = -std::round(r[a] / L[a]);
-                                if (!(std::abs(s) < kMaxShift))
-                                    scene.unstable(i, "has drifted " + sig6(std::abs(s)) + " periodic cells from "
-                                                      "particle " + std::to_string(j) + " (at most 2^30)");
+                                const Real s = -std::round(r[a] / g.L[a]);
+                                if (!(std::abs(s) < kMaxShift)) {
+                                    if (out.drifted < 0) out.drifted = static_cast<std::int64_t>(i);
+                                    continue;
+                                }
                                 cand.shift.s[a] = static_cast<std::int32_t>(s);
-                                r[a] += s * L[a];
+                                r[a] += s * g.L[a];
                             }
                         }
                         const Real reach = p.radius[i] + p.radius[j] + skin;
@@ -246,13 +262,32 @@ void Collider::build(Scene& scene) {
             }
         }
         std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair < b.pair; });
-        for (const Candidate& c : mine) {
-            fresh.push_back(c.pair);
-            freshShift.push_back(c.shift);
+        for (const Candidate& m : mine) {
+            out.pairs.push_back(m.pair);
+            out.shifts.push_back(m.shift);
         }
     }
+}
+
+void Collider::finish(Scene& scene) {
+    // The threads' pairs in thread order: their particle ranges ascend, so the list is sorted.
+    std::vector<Pair> fresh;
+    std::vector<ImageShift> freshShift;
+    std::size_t total = 0;
+    for (const Found& f : found_) {
+        if (f.drifted >= 0)
+            scene.unstable(static_cast<std::size_t>(f.drifted), "has drifted more than 2^30 periodic cells from a "
+                                                                  "neighbour (image shifts are 32-bit)");
+        total += f.pairs.size();
+    }
+    fresh.reserve(total);
+    freshShift.reserve(total);
+    for (const Found& f : found_) {
+        fresh.insert(fresh.end(), f.pairs.begin(), f.pairs.end());
+        freshShift.insert(freshShift.end(), f.shifts.begin(), f.shifts.end());
+    }
     scene.contacts.merge(std::move(fresh), std::move(freshShift));
-    refPos_ = p.pos;
+    refPos_ = scene.particles.pos;
     builtSkin_ = skin;
     buildNear(scene);
     sinceBuild_ = 0;

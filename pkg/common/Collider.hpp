@@ -42,7 +42,7 @@ public:
     }
 
     long rebuilds() const { return rebuilds_; }
-    void build(Scene& scene);  // rebuild now
+    void build(Scene& scene);  // rebuild now (on this thread)
     void checkCell(const Scene& scene) const;  // the periodic cell holds one image per pair
     // Each wall's Verlet list (WallContacts::near): the particles whose centre at the last build
     // was less than a_i + skin from the wall as it stands now. It holds every particle that can
@@ -60,6 +60,28 @@ private:
     Watch watch(const Scene& scene, std::size_t begin, std::size_t end) const;
     bool needsRebuild(const Scene& scene) const;
     [[noreturn]] void reportUnstable(const Scene& scene) const;
+
+    // A build in three parts: bin (the cells, one thread), search (the pairs of a range of
+    // particles, every thread its own), finish (the list assembled and merged, one thread).
+    struct Grid {
+        bool periodic = false;
+        Vector3r L, lo, extent;
+        int nc[3] = {1, 1, 1};
+        std::vector<std::int32_t> cellStart, cellList;
+        std::vector<int> offsets[3];
+        int coord(const Vector3r& x, int a) const;
+        int cellOf(const Vector3r& x) const { return (coord(x, 0) * nc[1] + coord(x, 1)) * nc[2] + coord(x, 2); }
+    };
+    struct Found {
+        std::vector<Pair> pairs;
+        std::vector<ImageShift> shifts;
+        std::int64_t drifted = -1;  // a particle beyond the 32-bit image shifts, if any
+    };
+    void bin(Scene& scene);
+    void search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const;
+    void finish(Scene& scene);
+    Grid grid_;
+    std::vector<Found> found_;      // per thread
 
     std::vector<Vector3r> refPos_;  // positions at the last build
     Real builtSkin_ = 0;            // the skin of the last build (a new skin acts from the next one)

@@ -402,8 +402,8 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
             error_ = std::current_exception();
         }
     } else {
-        // One parallel region for the whole run: a fork and join costs several µs here, a step
-        // of a few thousand particles some tens (doc/performance.md).
+        // One parallel region for the whole run: a fork and join per step would cost a good part
+        // of a small scene's step (doc/performance.md).
 #pragma omp parallel num_threads(threads)
         {
 #pragma omp single

@@ -406,7 +406,7 @@ void InteractionLoop::planBlocks(Scene& scene) {
     // contiguous range of the pair list (sorted by i); a pair whose j a later thread owns is a cross
     // entry (see the header), whose j side its j's owner takes in. The shares balance the work:
     // each particle weighs the pairs it is i of, plus kIntakeWeight per cross entry it is j of
-    // (packing the halo and taking the entry in cost about that much here, measured), the cross
+    // (packing the halo and taking the entry in; doc/engine.md "Threads and determinism"), the cross
     // entries being those of a first split by pairs alone; thread t gets the fraction_[t] of the
     // total weight (equal at first, then after the threads' measured speeds: rebalance).
     constexpr double kIntakeWeight = 2.0;
@@ -498,7 +498,7 @@ void InteractionLoop::planBlocks(Scene& scene) {
 void InteractionLoop::rebalance(Scene& scene) {
     // Each thread's speed (its planned work over the time it was busy, waits excluded), and the
     // work shares that would make them finish together; moved halfway there, and planned again
-    // if that changes a share by more than 0.5 % (the VM's cores do not run at one speed).
+    // if that changes a share by more than 0.5 % (cores need not run at one speed).
     const int team = scene.team();
     std::vector<double> speed(team);
     double total = 0;

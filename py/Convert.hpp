@@ -27,4 +27,15 @@ inline std::vector<Vector3r> rows3(const py::object& obj, const char* name) {
     return out;
 }
 
+// Copies as numpy arrays: (N,) of scalars, (N,3) of 3-vectors.
+inline py::array_t<Real> column(const std::vector<Real>& v) { return py::array_t<Real>(v.size(), v.data()); }
+
+inline py::array_t<Real> column(const std::vector<Vector3r>& v) {
+    py::array_t<Real> a({static_cast<py::ssize_t>(v.size()), py::ssize_t(3)});
+    auto w = a.mutable_unchecked<2>();
+    for (std::size_t k = 0; k < v.size(); ++k)
+        for (int c = 0; c < 3; ++c) w(k, c) = v[k][c];
+    return a;
+}
+
 }  // namespace healdem::py_convert

@@ -17,6 +17,7 @@
 
 namespace py = pybind11;
 using namespace healdem;
+using healdem::py_convert::column;
 using healdem::py_convert::rows3;
 
 namespace {
@@ -36,17 +37,6 @@ void validatedField(Cls& cls, const char* name, Real T::*field, const char* doc)
 }
 
 std::string num(Real v) { return py::repr(py::float_(v)); }
-
-
-py::array_t<Real> column(const std::vector<Real>& v) { return py::array_t<Real>(v.size(), v.data()); }
-
-py::array_t<Real> column(const std::vector<Vector3r>& v) {
-    py::array_t<Real> a({static_cast<py::ssize_t>(v.size()), py::ssize_t(3)});
-    auto w = a.mutable_unchecked<2>();
-    for (std::size_t k = 0; k < v.size(); ++k)
-        for (int c = 0; c < 3; ++c) w(k, c) = v[k][c];
-    return a;
-}
 
 py::dict toDict(const LawRecord& r) {
     py::dict d;

@@ -31,6 +31,7 @@
 
 namespace py = pybind11;
 using namespace healdem;
+using healdem::py_convert::column;
 using healdem::py_convert::rows3;
 
 namespace {
@@ -65,13 +66,6 @@ template <class A>
 A frozen(A a) {
     a.attr("setflags")(py::arg("write") = false);
     return a;
-}
-py::array copy3(const std::vector<Vector3r>& v) {
-    py::array_t<Real> a({static_cast<py::ssize_t>(v.size()), py::ssize_t(3)});
-    auto w = a.mutable_unchecked<2>();
-    for (std::size_t k = 0; k < v.size(); ++k)
-        for (int c = 0; c < 3; ++c) w(k, c) = v[k][c];
-    return frozen(a);
 }
 
 // The engine list from any Python iterable, with a clear message for what is not a healdem engine.
@@ -275,9 +269,9 @@ arrays.)doc")
                 const std::string& name = r.columns()[c];
                 const std::vector<Real>& col = r.data()[c];
                 if (Recorder::integerColumn(name))
-                    d[py::str(name)] = py::array_t<std::int64_t>(py::array_t<Real>(col.size(), col.data()));
+                    d[py::str(name)] = py::array_t<std::int64_t>(column(col));
                 else
-                    d[py::str(name)] = py::array_t<Real>(col.size(), col.data());
+                    d[py::str(name)] = column(col);
             }
             return d;
         }, "every column as a numpy array (counts as int64), by name");
@@ -426,10 +420,10 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
         .def_property_readonly(
             "contact_delta_max",
             [](const Scene& s) {
-                return frozen(py::array_t<Real>(s.contacts.deltaMax.size(), s.contacts.deltaMax.data()));
+                return frozen(column(s.contacts.deltaMax));
             },
             "δmax of each candidate pair (M,) [mm], 0 when not touching (a read-only copy)")
-        .def_property_readonly("contact_xi", [](const Scene& s) { return copy3(s.contacts.xi); },
+        .def_property_readonly("contact_xi", [](const Scene& s) { return frozen(column(s.contacts.xi)); },
                                "tangential springs ξ (M,3) [mm]; (0,3) when the scene keeps no tangential history "
                                "(a read-only copy)")
         .def_property_readonly("n_contacts", [](const Scene& s) { return s.contacts.touching(); },

@@ -53,7 +53,8 @@ void Collider::checkCell(const Scene& scene) const {
 }
 
 void Collider::recheck(Scene& scene) {
-    buildNear(scene);  // a wall moved by hand
+    // (A wall moved by hand needs nothing here: action() refreshes the walls' lists when a wall
+    // has moved skin/2, whoever moved it.)
     if (skin == builtSkin_) return;
     if (skin == 0) {
         skin = builtSkin_;  // auto: the skin the first start chose

@@ -10,6 +10,7 @@
 
 #include "../dem/Effects.hpp"
 #include "../dem/TimeStep.hpp"
+#include "Hash.hpp"
 #include "Validate.hpp"
 
 namespace healdem {
@@ -98,7 +99,9 @@ void Scene::setBox(const Vector3r& lo, const Vector3r& hi, Real mu, Real kc) {
         }
     }
     walls = fresh;
-    wallContacts.assign(walls.size(), WallContacts{std::vector<Real>(particles.size(), 0), {}});
+    WallContacts none;
+    none.deltaMax.assign(particles.size(), 0);
+    wallContacts.assign(walls.size(), none);
 }
 
 int Scene::wallIndex(int axis, int side) const {
@@ -225,13 +228,7 @@ void Scene::start() {
         dt = estimateTimeStep(*this).dtRecommended;
         say("healdem: dt = " + withUnit(dt, "µs") + " (the recommended dt: tc/100 of the lightest sphere pair)");
     }
-    if (contacts.tangential != effects.friction) contacts.setTangential(effects.friction);
-    wallContacts.resize(walls.size());
-    for (WallContacts& wc : wallContacts) {
-        wc.deltaMax.resize(particles.size(), 0);
-        if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
-        if (!effects.friction) wc.xi.clear();
-    }
+    sizeHistory();
     setDefaultWallMasses();
     checkWallMotion();
     const std::string line = "healdem: active effects: " + effects.describe() + " (" + std::to_string(threads) +
@@ -243,6 +240,16 @@ void Scene::start() {
     claimEngines();
     for (auto& e : engines) e->start(*this);
     fixed_ = fingerprint();
+}
+
+void Scene::sizeHistory() {
+    if (contacts.tangential != effects.friction) contacts.setTangential(effects.friction);  // virgin springs
+    wallContacts.resize(walls.size());
+    for (WallContacts& wc : wallContacts) {
+        wc.deltaMax.resize(particles.size(), 0);
+        if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
+        if (!effects.friction) wc.xi.clear();
+    }
 }
 
 void Scene::setDefaultWallMasses() {
@@ -271,13 +278,12 @@ void Scene::checkWallMotion() const {
 }
 
 namespace {
-// FNV-1a over the bytes of some arrays.
+// FNV-1a over the bytes of some arrays, one after the other.
 struct Hash {
-    std::uint64_t h = 1469598103934665603ull;
+    std::uint64_t h = kFnvOffset;
     template <class T>
     Hash& add(const std::vector<T>& v) {
-        const unsigned char* b = reinterpret_cast<const unsigned char*>(v.data());
-        for (std::size_t k = 0; k < v.size() * sizeof(T); ++k) h = (h ^ b[k]) * 1099511628211ull;
+        h = fnv1a(v.data(), v.size() * sizeof(T), h);
         return *this;
     }
 };
@@ -309,9 +315,7 @@ void Scene::recheck() {
     const Effects now = deriveEffects(*this);
     if (!effects.covers(now)) {
         effects = effects.united(now);
-        if (effects.friction && !contacts.tangential) contacts.setTangential(true);  // virgin springs
-        for (WallContacts& wc : wallContacts)
-            if (effects.friction) wc.xi.resize(particles.size(), Vector3r::Zero());
+        sizeHistory();  // tangential springs, if friction came on
         say("healdem: effects switched on at step " + std::to_string(step) + ": " + effects.describe());
     }
     checkTimeStep(*this, forceDt, {});  // the warnings were given when the run started

@@ -142,6 +142,7 @@ private:
     void claimEngines();
     void checkWallMotion() const;
     void setDefaultWallMasses();
+    void sizeHistory();  // contact and wall-contact history for the particles and `effects`
     std::uint64_t fingerprint() const;  // of the per-particle data engines cache at start
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);

@@ -14,20 +14,13 @@
 #include <stdexcept>
 #include <vector>
 
+#include "Hash.hpp"
+
 namespace healdem {
 
 namespace {
 const char kMagic[8] = {'H', 'E', 'A', 'L', 'D', 'E', 'M', '\n'};
 enum : std::uint8_t { kReal = 1, kInteger = 2, kBytes = 3 };
-
-std::uint64_t fnv1a(const char* data, std::size_t n) {
-    std::uint64_t h = 1469598103934665603ull;
-    for (std::size_t k = 0; k < n; ++k) {
-        h ^= static_cast<unsigned char>(data[k]);
-        h *= 1099511628211ull;
-    }
-    return h;
-}
 
 template <class T>
 void put(std::string& b, T v) {

@@ -39,6 +39,16 @@ def engines(damping=None, recorder=None, collider=None, general=False, adopt=Fal
     return e
 
 
+def two_spheres(distance, material=None, adopt=False):
+    """Two spheres of radius 0.005 mm on the x axis, their centres `distance` [mm] apart, silent."""
+    s = healdem.Scene()
+    s.add_material(material or healdem.HealMat())
+    s.add_spheres([[0, 0, 0], [distance, 0, 0]], [0.005, 0.005])
+    s.engines = engines(adopt=adopt)
+    s.log = None
+    return s
+
+
 def periodic_packing(material=None, velocity=0.0, spin=0.0, seed=1, **engine_kw):
     """The shared reference packing in its periodic cell, with random velocities [mm/µs] and
     spins [1/µs] of the given scale."""

@@ -7,15 +7,7 @@ import numpy as np
 import pytest
 
 import healdem
-from scenes import engines, lattice_in_box, periodic_packing, with_checksum
-
-
-def two_spheres(distance, material=None):
-    s = healdem.Scene()
-    s.add_material(material or healdem.HealMat())
-    s.add_spheres([[0, 0, 0], [distance, 0, 0]], [0.005, 0.005])
-    s.engines = engines()
-    return s
+from scenes import engines, lattice_in_box, periodic_packing, two_spheres, with_checksum
 
 
 def test_empty_scene_is_refused():

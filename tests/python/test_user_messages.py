@@ -10,16 +10,7 @@ import numpy as np
 import pytest
 
 import healdem
-from scenes import engines, lattice_in_box
-
-
-def two_spheres(distance, adopt=False):
-    s = healdem.Scene()
-    s.add_material(healdem.HealMat())
-    s.add_spheres([[0, 0, 0], [distance, 0, 0]], [0.005, 0.005])
-    s.engines = engines(adopt=adopt)
-    s.log = None
-    return s
+from scenes import engines, lattice_in_box, two_spheres
 
 
 def test_coincident_centres_are_refused_even_when_overlaps_are_adopted():

@@ -11,6 +11,7 @@
 
 #include "../pkg/core/Wall.hpp"
 #include "Convert.hpp"
+#include "Fields.hpp"
 #include "../pkg/dem/HealMat.hpp"
 #include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "../pkg/dem/LawTester.hpp"
@@ -21,22 +22,6 @@ using healdem::py_convert::column;
 using healdem::py_convert::rows3;
 
 namespace {
-
-// A validated read/write attribute: the setter edits a copy, validates it, then commits.
-template <class T, class Cls>
-void validatedField(Cls& cls, const char* name, Real T::*field, const char* doc) {
-    cls.def_property(
-        name, [field](const T& o) { return o.*field; },
-        [field](T& o, Real v) {
-            T copy = o;
-            copy.*field = v;
-            copy.validate();
-            o = copy;
-        },
-        doc);
-}
-
-std::string num(Real v) { return py::repr(py::float_(v)); }
 
 py::dict toDict(const LawRecord& r) {
     py::dict d;
@@ -68,83 +53,21 @@ PYBIND11_MODULE(_healdem, m) {
     auto mat = py::class_<HealMat>(m, "HealMat", R"doc(
 Material of Luding's elasto-plastic, adhesive, viscous, frictional contact law.
 Defaults: Herbst & Luding 2008, Table 1. Units: mm, mg, µs.
-Keyword construction sets all given attributes, then validates them together.)doc");
-    mat.def(py::init([](py::kwargs kw) {
-                HealMat o;
-                for (auto item : kw) {
-                    const std::string key = py::str(item.first);
-                    Real v;
-                    try {
-                        v = item.second.cast<Real>();
-                    } catch (const py::cast_error&) {
-                        throw py::type_error("HealMat(): " + key + " = " + std::string(py::repr(item.second)) +
-                                             " is invalid: must be a number");
-                    }
-                    if (key == "density") o.density = v;
-                    else if (key == "k1") o.k1 = v;
-                    else if (key == "k2") o.k2 = v;
-                    else if (key == "kc") o.kc = v;
-                    else if (key == "kt") o.kt = v;
-                    else if (key == "mu") o.mu = v;
-                    else if (key == "gamma_n") o.gamma_n = v;
-                    else if (key == "gamma_t") o.gamma_t = v;
-                    else if (key == "phi_f") o.phi_f = v;
-                    else
-                        throw py::type_error("HealMat() got an unknown attribute '" + key +
-                                             "'; valid: density, k1, k2, kc, kt, mu, gamma_n, gamma_t, phi_f");
-                }
-                o.validate();
-                return o;
-            }));
-    validatedField<HealMat>(mat, "density", &HealMat::density, "ρ [mg/mm³], > 0");
-    validatedField<HealMat>(mat, "k1", &HealMat::k1, "virgin loading stiffness [mg/µs²], 0 < k1 < k2");
-    validatedField<HealMat>(mat, "k2", &HealMat::k2, "maximal un/reloading stiffness [mg/µs²], > k1");
-    validatedField<HealMat>(mat, "kc", &HealMat::kc, "initial adhesion stiffness of each particle [mg/µs²], >= 0");
-    validatedField<HealMat>(mat, "kt", &HealMat::kt, "tangential stiffness [mg/µs²], >= 0");
-    validatedField<HealMat>(mat, "mu", &HealMat::mu, "Coulomb friction coefficient [-], >= 0");
-    validatedField<HealMat>(mat, "gamma_n", &HealMat::gamma_n, "normal viscosity γn [mg/µs], >= 0");
-    validatedField<HealMat>(mat, "gamma_t", &HealMat::gamma_t, "tangential viscosity γt [mg/µs], >= 0");
-    validatedField<HealMat>(mat, "phi_f", &HealMat::phi_f, "plastic overlap φf [-], 0 < φf < 1");
-    mat.def("__repr__", [](const HealMat& o) {
-        return "HealMat(density=" + num(o.density) +
-               ", k1=" + num(o.k1) + ", k2=" + num(o.k2) +
-               ", kc=" + num(o.kc) + ", kt=" + num(o.kt) +
-               ", mu=" + num(o.mu) +
-               ", gamma_n=" + num(o.gamma_n) +
-               ", gamma_t=" + num(o.gamma_t) +
-               ", phi_f=" + num(o.phi_f) + ")";
-    });
+HealMat(kc=0.5, mu=0.0): construction sets every given parameter, then validates them together.)doc");
+    mat.def(py_fields::init<HealMat>("HealMat"));
+    py_fields::bind<HealMat>(mat, "HealMat");
 
+    py::enum_<WallMode>(m, "WallMode").value("FIXED", WallMode::Fixed).value("PRESSURE", WallMode::Pressure)
+        .value("MOTION", WallMode::Motion);
     auto wall = py::class_<Wall>(m, "Wall", R"doc(
-Axis-aligned planar wall. axis: 0, 1, 2 (x, y, z); side: -1 for the minus wall (pushes towards
-+axis), +1 for the plus wall. position [mm] and velocity [mm/µs] along axis; mu: wall friction;
-kc: wall adhesion [mg/µs²], used unmixed as the contact's k'c.)doc");
-    wall.def(py::init([](int axis, int side, Real position, Real velocity, Real mu, Real kc) {
-                 Wall w;
-                 w.axis = axis;
-                 w.side = side;
-                 w.position = position;
-                 w.velocity = velocity;
-                 w.mu = mu;
-                 w.kc = kc;
-                 w.validate();
-                 return w;
-             }),
-             py::arg("axis") = 2, py::arg("side") = -1, py::arg("position") = 0.0,
-             py::arg("velocity") = 0.0, py::arg("mu") = 0.0, py::arg("kc") = 0.0);
-    validatedField<Wall>(wall, "position", &Wall::position, "plane coordinate along axis [mm]");
-    validatedField<Wall>(wall, "velocity", &Wall::velocity, "plane velocity along axis [mm/µs]");
-    validatedField<Wall>(wall, "mu", &Wall::mu, "wall friction μ_wall [-], >= 0");
-    validatedField<Wall>(wall, "kc", &Wall::kc, "wall adhesion kc_wall [mg/µs²], >= 0");
-    wall.def_readonly("axis", &Wall::axis, "0, 1, 2 for x, y, z [-]")
-        .def_readonly("side", &Wall::side, "-1: the minus wall (pushes towards +axis), +1: the plus wall [-]");
+Axis-aligned planar wall. Wall(axis=2, side=-1, position=0.0, velocity=0.0, mu=0.0, kc=0.0):
+axis 0, 1, 2 (x, y, z); side -1 for the minus wall (pushes towards +axis), +1 for the plus wall;
+position [mm] and velocity [mm/µs] along axis; mu: wall friction; kc: wall adhesion [mg/µs²],
+used unmixed as the contact's k'c.)doc");
+    wall.def(py_fields::init<Wall>("Wall"));
+    py_fields::bind<Wall>(wall, "Wall");
     wall.def_property_readonly("name", &Wall::name, "'x-', 'x+', ..., 'z+'");
     wall.def_property_readonly("inward_normal", &Wall::inwardNormal, "unit normal into the sample [-]");
-    wall.def("__repr__", [](const Wall& w) {
-        return "Wall('" + w.name() + "', position=" + num(w.position) +
-               ", velocity=" + num(w.velocity) +
-               ", mu=" + num(w.mu) + ", kc=" + num(w.kc) + ")";
-    });
 
     py::class_<HealPhys>(m, "HealPhys", "Constants of one contact, made by the Ip2 functor when it starts.")
         .def_readonly("k1", &HealPhys::k1, "virgin loading stiffness [mg/µs²]")

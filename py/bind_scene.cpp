@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "Convert.hpp"
+#include "Fields.hpp"
 #include "../pkg/common/Collider.hpp"
 #include "../pkg/core/Validate.hpp"
 #include "../pkg/common/ForceResetter.hpp"
@@ -26,7 +27,7 @@
 #include "../pkg/dem/InteractionLoop.hpp"
 #include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "../pkg/dem/Law2_ScGeom_HealPhys_Luding.hpp"
-#include "../pkg/dem/TimeStep.hpp"
+#include "../pkg/core/TimeStep.hpp"
 #include "../pkg/dem/WallController.hpp"
 
 namespace py = pybind11;
@@ -136,10 +137,10 @@ void printMessage(const std::string& m) { py::print(m, py::arg("flush") = true);
 }  // namespace
 
 void bindScene(py::module_& m) {
-    py::class_<Schedule>(m, "Schedule", R"doc(
+    auto schedule = py::class_<Schedule>(m, "Schedule", R"doc(
 A scalar function of simulated time evaluated in C++ (a wall's pressure or position).
-Build with the static constructors; call it with a time to evaluate.)doc")
-        .def_static("constant", &Schedule::constant, py::arg("value"))
+Build with the static constructors; call it with a time to evaluate.)doc");
+    schedule.def_static("constant", &Schedule::constant, py::arg("value"))
         .def_static("cosine_ramp", &Schedule::cosineRamp, py::arg("start"), py::arg("end"), py::arg("t0"),
                     py::arg("duration"),
                     "start before t0, end after t0+duration, half cosine between: the paper's smooth rise "
@@ -151,11 +152,16 @@ Build with the static constructors; call it with a time to evaluate.)doc")
             "table",
             [](const std::vector<Real>& t, const std::vector<Real>& v) { return Schedule::table(t, v); },
             py::arg("times"), py::arg("values"), "piecewise linear through (times, values), constant outside")
-        .def("__call__", [](const Schedule& s, Real t) { return s(t); })
-        .def("__repr__", [](const Schedule& s) { return "Schedule(" + s.describe() + ")"; });
-
-    py::enum_<WallMode>(m, "WallMode").value("FIXED", WallMode::Fixed).value("PRESSURE", WallMode::Pressure)
-        .value("MOTION", WallMode::Motion);
+        .def("__call__", [](const Schedule& s, Real t) { return s(t); });
+    py::enum_<Schedule::Kind>(m, "ScheduleKind")
+        .value("CONSTANT", Schedule::Kind::Constant)
+        .value("COSINE_RAMP", Schedule::Kind::CosineRamp)
+        .value("COSINE", Schedule::Kind::Cosine)
+        .value("LINEAR", Schedule::Kind::Linear)
+        .value("TABLE", Schedule::Kind::Table);
+    py_fields::bind<Schedule>(schedule, "Schedule");
+    // Which fields mean something depends on the kind: the repr says the function.
+    schedule.def("__repr__", [](const Schedule& s) { return "Schedule(" + s.describe() + ")"; });
 
     // Wall modes (the Wall class itself is bound with the contact law).
     auto wall = py::class_<Wall>(py::reinterpret_borrow<py::object>(m.attr("Wall")));
@@ -182,15 +188,8 @@ Build with the static constructors; call it with a time to evaluate.)doc")
                 w = copy;
             },
             py::arg("position"), "prescribed position x(t) [mm]")
-        .def_readonly("mode", &Wall::mode, "FIXED, PRESSURE or MOTION")
-        .def_readonly("mass", &Wall::mass, "pressure mode: the wall's mass [mg] (0: one layer of particles, set "
-                                           "when a run starts)")
         .def_readonly("pressure", &Wall::pressure, "pressure mode: p(t) [1e9 Pa] pushing the wall into the sample")
         .def_readonly("motion", &Wall::motion, "motion mode: the position x(t) [mm]")
-        .def_readonly("load", &Wall::load, "force of its contacts pushing it out [1e3 N], last step")
-        .def_readonly("area", &Wall::area, "face area [mm^2], last step")
-        .def_readonly("load_position", &Wall::loadPosition, "position at which load was computed [mm]")
-        .def_readonly("contacts", &Wall::contacts, "number of particles touching it [-], last step")
         .def_property_readonly("stress", &Wall::stress, "load/area, compressive positive [1e9 Pa]");
 
     py::class_<Engine, std::shared_ptr<Engine>>(m, "Engine", "Base of every engine of Scene.engines.")
@@ -203,65 +202,23 @@ Build with the static constructors; call it with a time to evaluate.)doc")
     py::class_<WallController, Engine, std::shared_ptr<WallController>>(m, "WallController",
                                                                         "Moves the walls by their modes.")
         .def(py::init<>());
-    py::class_<Collider, Engine, std::shared_ptr<Collider>>(m, "Collider", R"doc(
-Linked cells + Verlet list. skin [mm] (0: 0.2 x mean radius); the list is rebuilt when a particle
-moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps (for tests).)doc")
-        .def(py::init([](Real skin, long every) {
-                 Collider::requireSkin(skin);
-                 Collider::requireRebuildEvery(every);
-                 auto c = std::make_shared<Collider>();
-                 c->skin = skin;
-                 c->rebuildEvery = every;
-                 return c;
-             }),
-             py::arg("skin") = 0.0, py::arg("rebuild_every") = 0)
-        .def_property(
-            "skin", [](const Collider& c) { return c.skin; },
-            [](Collider& c, Real skin) {
-                Collider::requireSkin(skin);
-                c.skin = skin;
-            },
-            "Verlet skin [mm], >= 0 (0: 0.2 x the mean radius, set when a run starts); a new skin acts from the "
-            "next rebuild")
-        .def_property(
-            "rebuild_every", [](const Collider& c) { return c.rebuildEvery; },
-            [](Collider& c, long every) {
-                Collider::requireRebuildEvery(every);
-                c.rebuildEvery = every;
-            },
-            "also rebuild every this many steps [steps], >= 0 (0: only when needed)")
-        .def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]");
-    py::class_<BackgroundDamping, Engine, std::shared_ptr<BackgroundDamping>>(m, "BackgroundDamping",
-                                                                              "f -= gamma_b v; q -= gamma_br a^2 w")
-        .def(py::init([](Real gb, Real gbr) {
-                 auto e = std::make_shared<BackgroundDamping>();
-                 e->gammaB = gb;
-                 e->gammaBr = gbr;
-                 e->validate();
-                 return e;
-             }),
-             py::arg("gamma_b") = 2e-4, py::arg("gamma_br") = 5e-5)
-        .def_readonly("gamma_b", &BackgroundDamping::gammaB, "translational background viscosity γb [mg/µs]")
-        .def_readonly("gamma_br", &BackgroundDamping::gammaBr, "rotational background viscosity γbr [mg/µs]");
-    py::class_<Recorder, Engine, std::shared_ptr<Recorder>>(m, "Recorder", R"doc(
-Every `interval` steps one row: t, step, <wall>_position/_load/_stress/_contacts, strain_x/y/z,
-box_x/y/z, ekin_trans, ekin_rot, contacts, coordination, volume_fraction. table(): dict of numpy
-arrays.)doc")
-        .def(py::init([](long interval) {
-                 Recorder::requireInterval(interval);
-                 auto r = std::make_shared<Recorder>();
-                 r->interval = interval;
-                 return r;
-             }),
-             py::arg("interval") = 100)
-        .def_property(
-            "interval", [](const Recorder& r) { return r.interval; },
-            [](Recorder& r, long every) {
-                Recorder::requireInterval(every);
-                r.interval = every;
-            },
-            "steps between rows [steps], >= 1")
-        .def("record", &Recorder::record, py::arg("scene"), "add one row now")
+    auto collider = py::class_<Collider, Engine, std::shared_ptr<Collider>>(m, "Collider", R"doc(
+Linked cells + Verlet list: Collider(skin=0.0, rebuild_every=0). The list is rebuilt when a
+particle moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps.)doc");
+    collider.def(py_fields::init<Collider>("Collider"));
+    py_fields::bind<Collider>(collider, "Collider");
+    collider.def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]");
+    auto damping = py::class_<BackgroundDamping, Engine, std::shared_ptr<BackgroundDamping>>(
+        m, "BackgroundDamping", "f -= gamma_b v; q -= gamma_br a^2 w: BackgroundDamping(gamma_b=2e-4, gamma_br=5e-5)");
+    damping.def(py_fields::init<BackgroundDamping>("BackgroundDamping"));
+    py_fields::bind<BackgroundDamping>(damping, "BackgroundDamping");
+    auto recorder = py::class_<Recorder, Engine, std::shared_ptr<Recorder>>(m, "Recorder", R"doc(
+Recorder(interval=100): every `interval` steps one row: t, step, <wall>_position/_load/_stress/_contacts,
+strain_x/y/z, box_x/y/z, ekin_trans, ekin_rot, contacts, coordination, volume_fraction.
+table(): dict of numpy arrays.)doc");
+    recorder.def(py_fields::init<Recorder>("Recorder"));
+    py_fields::bind<Recorder>(recorder, "Recorder");
+    recorder.def("record", &Recorder::record, py::arg("scene"), "add one row now")
         .def("clear", &Recorder::clear, "drop every row (and the columns, made again at the next start)")
         .def("table", [](const Recorder& r) {
             py::dict d;
@@ -281,11 +238,11 @@ arrays.)doc")
     py::class_<Ig2_Wall_Sphere_ScGeom>(m, "Ig2_Wall_Sphere_ScGeom").def(py::init<>());
     py::class_<Ip2_HealMat_HealMat_HealPhys>(m, "Ip2_HealMat_HealMat_HealPhys").def(py::init<>());
     py::class_<Law2_ScGeom_HealPhys_Luding>(m, "Law2_ScGeom_HealPhys_Luding").def(py::init<>());
-    py::class_<InteractionLoop, Engine, std::shared_ptr<InteractionLoop>>(m, "InteractionLoop", R"doc(
+    auto loop = py::class_<InteractionLoop, Engine, std::shared_ptr<InteractionLoop>>(m, "InteractionLoop", R"doc(
 InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()], [Ip2_HealMat_HealMat_HealPhys()],
-[Law2_ScGeom_HealPhys_Luding()]). general_kernel=True runs the all-effects kernel (for checks);
-adopt_overlaps=True starts overlaps found at the first run as contacts loaded to min(delta, delta*).)doc")
-        .def(py::init([](py::list ig2, py::list ip2, py::list law2, bool general, bool adopt) {
+[Law2_ScGeom_HealPhys_Luding()], general_kernel=False, adopt_overlaps=False): the functor lists,
+then the parameters by keyword.)doc");
+    loop.def(py::init([](py::list ig2, py::list ip2, py::list law2, const py::kwargs& kw) {
                  auto has = [](const py::list& l, const char* type) {
                      for (auto o : l)
                          if (py::str(o.get_type().attr("__name__")).cast<std::string>() == type) return true;
@@ -300,18 +257,15 @@ adopt_overlaps=True starts overlaps found at the first run as contacts loaded to
                  require(law2, "Law2_ScGeom_HealPhys_Luding", "the Law2 list");
                  auto e = std::make_shared<InteractionLoop>();
                  e->wallGeometry = has(ig2, "Ig2_Wall_Sphere_ScGeom");
-                 e->generalKernel = general;
-                 e->adoptOverlaps = adopt;
+                 py_fields::assign(*e, "InteractionLoop", py::args(), kw);
+                 e->validate();
                  return e;
              }),
              py::arg("ig2") = py::list(py::make_tuple(Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom())),
              py::arg("ip2") = py::list(py::make_tuple(Ip2_HealMat_HealMat_HealPhys())),
-             py::arg("law2") = py::list(py::make_tuple(Law2_ScGeom_HealPhys_Luding())),
-             py::arg("general_kernel") = false, py::arg("adopt_overlaps") = false)
-        .def_readwrite("adopt_overlaps", &InteractionLoop::adoptOverlaps,
-                       "start the virgin overlaps of a configuration placed by hand as contacts loaded to "
-                       "min(delta, delta*) instead of refusing them (contacts a run makes start virgin)")
-        .def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use")
+             py::arg("law2") = py::list(py::make_tuple(Law2_ScGeom_HealPhys_Luding())));
+    py_fields::bind<InteractionLoop>(loop, "InteractionLoop");
+    loop.def_property_readonly("kernel", &InteractionLoop::kernelName, "effect set of the kernel in use")
         .def_property_readonly("rebalances", &InteractionLoop::rebalances,
                                "times the threads' shares were checked against their measured speeds [-]");
 
@@ -323,8 +277,16 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
             s->log = printMessage;
             return s;
         }))
-        .def("add_material", &Scene::addMaterial, py::arg("material"), "returns its index")
-        .def_readonly("materials", &Scene::materials, "the materials (copies: a material is fixed once added)")
+        .def("add_material", [](Scene& s, const HealMat& m) { return s.addMaterial(m); }, py::arg("material"),
+             "add a copy of the material (fixed once added); returns its index")
+        .def_property_readonly(
+            "materials",
+            [](const Scene& s) {
+                py::list l;
+                for (std::size_t k = 0; k < s.materials.size(); ++k) l.append(healMat(s, k));
+                return l;
+            },
+            "the materials (copies: a material is fixed once added)")
         .def(
             "add_spheres",
             [](Scene& s, const py::object& pos, const std::vector<Real>& radii, int material, const py::object& vel) {

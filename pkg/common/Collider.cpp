@@ -5,7 +5,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../core/StateFile.hpp"
+#include "../core/FieldState.hpp"
 #include "../core/Validate.hpp"
 
 namespace healdem {
@@ -22,8 +22,7 @@ void Collider::start(Scene& scene) {
         for (Real a : p.radius) sum += a;
         skin = 0.2 * sum / static_cast<Real>(p.size());
     }
-    requireSkin(skin);
-    requireRebuildEvery(rebuildEvery);
+    validate();
     checkCell(scene);
     if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
     if (needsRebuild(scene)) {
@@ -299,15 +298,13 @@ void Collider::finish(Scene& scene) {
 }
 
 void Collider::save(StateWriter& w) const {
-    w.real("collider.skin", skin);
-    w.integer("collider.rebuild_every", rebuildEvery);
+    saveFields(w, "collider", *this);
     w.vectors("collider.reference_positions", refPos_);
     w.integer("collider.rebuilds", rebuilds_);
     w.integer("collider.since_build", lanes_.empty() ? sinceBuild_ : lanes_[0].since);
 }
 void Collider::load(StateReader& r) {
-    skin = r.real("collider.skin");
-    rebuildEvery = r.integer("collider.rebuild_every");
+    loadFields(r, "collider", *this);
     refPos_ = r.vectors("collider.reference_positions");
     rebuilds_ = r.integer("collider.rebuilds");
     sinceBuild_ = r.integer("collider.since_build");

@@ -15,15 +15,20 @@
 #include <vector>
 
 #include "../core/Engine.hpp"
+#include "../core/Fields.hpp"
 #include "../core/Scene.hpp"
-#include "../core/Validate.hpp"
 
 namespace healdem {
 
+#define COLLIDER_FIELDS(F)                                                                                       \
+    F(Real, skin, 0, "mm", valid::atLeast(0, " (0: 0.2 x the mean radius, set when a run starts)"), Param,        \
+      "Verlet skin; a new skin acts from the next rebuild")                                                       \
+    F(long, rebuildEvery, 0, "steps", valid::atLeast(0, " (0: rebuild only when needed)"), Param,                \
+      "also rebuild every this many steps (for tests)")
+
 class Collider : public Engine {
 public:
-    Real skin = 0;         // [mm]; 0: 0.2 × the mean radius, set at the first start
-    long rebuildEvery = 0; // also rebuild every k steps (0: only when needed); for tests
+    HEALDEM_FIELDS(Collider, COLLIDER_FIELDS)
 
     std::string name() const override { return "Collider"; }
     bool shared() const override { return true; }
@@ -33,13 +38,7 @@ public:
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
-    // The parameters' checks, also made when they are set from Python.
-    static void requireSkin(Real skin) {
-        requireNonNegative("Collider.skin", skin, "mm", " (0: 0.2 x the mean radius, set when a run starts)");
-    }
-    static void requireRebuildEvery(long every) {
-        if (every < 0) invalid("Collider.rebuild_every", every, ">= 0 (0: rebuild only when needed)");
-    }
+    void validate() const { checkFields(*this, "Collider."); }
 
     long rebuilds() const { return rebuilds_; }
     void build(Scene& scene);  // rebuild now (on this thread)

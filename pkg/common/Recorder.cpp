@@ -3,7 +3,7 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "../core/StateFile.hpp"
+#include "../core/FieldState.hpp"
 #include "../core/Validate.hpp"
 
 namespace healdem {
@@ -28,7 +28,7 @@ void Recorder::define(const Scene& scene) {
 }
 
 void Recorder::start(Scene& scene) {
-    requireInterval(interval);
+    validate();
     matchColumns(scene);
 }
 
@@ -85,7 +85,7 @@ void Recorder::record(const Scene& s) {
 }
 
 void Recorder::save(StateWriter& w) const {
-    w.integer("recorder.interval", interval);
+    saveFields(w, "recorder", *this);
     w.text("recorder.layout", layout_);
     w.reals("recorder.box0", box0_.data(), 3);
     w.integer("recorder.columns", static_cast<std::int64_t>(names_.size()));
@@ -95,7 +95,7 @@ void Recorder::save(StateWriter& w) const {
     }
 }
 void Recorder::load(StateReader& r) {
-    interval = r.integer("recorder.interval");
+    loadFields(r, "recorder", *this);
     layout_ = r.text("recorder.layout");
     const auto b = r.reals("recorder.box0");
     if (b.size() != 3) r.fail("recorder.box0: expected 3 numbers");

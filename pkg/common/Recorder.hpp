@@ -8,14 +8,16 @@
 #include <vector>
 
 #include "../core/Engine.hpp"
+#include "../core/Fields.hpp"
 #include "../core/Scene.hpp"
-#include "../core/Validate.hpp"
 
 namespace healdem {
 
+#define RECORDER_FIELDS(F) F(long, interval, 100, "steps", valid::atLeast(1), Param, "steps between rows")
+
 class Recorder : public Engine {
 public:
-    long interval = 100;  // steps between rows
+    HEALDEM_FIELDS(Recorder, RECORDER_FIELDS)
 
     std::string name() const override { return "Recorder"; }
     void start(Scene& scene) override;
@@ -23,9 +25,7 @@ public:
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
-    static void requireInterval(long every) {
-        if (every < 1) invalid("Recorder.interval", every, ">= 1 (steps between rows)");
-    }
+    void validate() const { checkFields(*this, "Recorder."); }
     const std::vector<std::string>& columns() const { return names_; }
     // Columns that count (step, contacts): integers in tables.
     static bool integerColumn(const std::string& name) {

@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace healdem {
 
@@ -10,6 +11,7 @@ class Scene;
 class StateWriter;
 class StateReader;
 struct Effects;
+struct Oscillator;
 
 class Engine {
 public:
@@ -19,8 +21,12 @@ public:
     // serve one scene only. Set at its first start; 0 before.
     std::uint64_t owner = 0;
     virtual std::string name() const = 0;
-    // Effects this engine brings into the scene (background damping, adhesion from healing).
-    virtual void declare(Effects&) const {}
+    // What this engine brings into the scene's physics: its effects (the contact law's from the
+    // materials and walls, background damping, the kc a healing engine can reach) and the
+    // oscillators that bound the time step (pkg/core/TimeStep.hpp). The scene knows the physics
+    // only through these.
+    virtual void declare(const Scene&, Effects&) const {}
+    virtual void oscillators(const Scene&, std::vector<Oscillator>&) const {}
     // Called when a run starts (after the scene has been validated): derive what the step needs.
     virtual void start(Scene&) {}
     // Called inside a run, in a serial part, after Python ran (Scene::recheck): take up what it
@@ -40,7 +46,7 @@ public:
 };
 
 // A default-constructed engine of the named type (for state files), or nullptr if unknown.
-// Defined next to the list of all engines, pkg/dem/EngineFactory.cpp.
+// Defined next to the list of all engines, pkg/dem/Factory.cpp.
 std::shared_ptr<Engine> makeEngine(const std::string& name);
 
 }  // namespace healdem

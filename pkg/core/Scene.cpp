@@ -8,9 +8,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "../dem/Effects.hpp"
-#include "../dem/TimeStep.hpp"
 #include "Hash.hpp"
+#include "TimeStep.hpp"
 #include "Validate.hpp"
 
 namespace healdem {
@@ -25,10 +24,10 @@ void refuseWhileRunning(const Scene& s, const char* what) {
 }
 }  // namespace
 
-int Scene::addMaterial(const HealMat& m) {
+int Scene::addMaterial(const Material& m) {
     refuseWhileRunning(*this, "add_material");
     m.validate();
-    materials.push_back(m);
+    materials.push_back(m.copy());
     return static_cast<int>(materials.size()) - 1;
 }
 
@@ -56,14 +55,14 @@ std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vecto
     }
     const std::size_t first = particles.size();
     particles.resize(first + pos.size());
-    const HealMat& m = materials[mat];
+    const Material& m = *materials[mat];
     for (std::size_t k = 0; k < pos.size(); ++k) {
         const std::size_t i = first + k;
         particles.pos[i] = pos[k];
         if (!vel.empty()) particles.vel[i] = vel[k];
         particles.radius[i] = radii[k];
-        particles.mass[i] = m.density * sphereVolume(radii[k]);
-        particles.kc[i] = m.kc;
+        particles.mass[i] = m.sphereMass(radii[k]);
+        particles.kc[i] = m.startKc();
         particles.material[i] = mat;
     }
     // The new particles touch no wall yet; every existing wall contact keeps its history.
@@ -137,7 +136,7 @@ void Scene::validate() const {
     requireDt(dt);
     requireFinite("time", time, "µs");
     if (threads < 1) invalid("threads", threads, ">= 1");
-    for (const HealMat& m : materials) m.validate();
+    for (const auto& m : materials) m->validate();
     const Particles& p = particles;
     for (std::size_t i = 0; i < p.size(); ++i) {
         requireFiniteAt("pos", i, p.pos[i], "mm");
@@ -223,9 +222,13 @@ void Scene::start() {
     std::string what;
     if (!placedByHand() && particles.size() > 0 && findUnstable(bad, what)) unstable(bad, what);
     validate();
+    checkEngineOrder();
     effects = deriveEffects(*this);
     if (dt == 0) {  // the scene's own: fixed now, for every later run
         dt = estimateTimeStep(*this).dtRecommended;
+        if (std::isinf(dt))
+            throw std::invalid_argument("dt: no engine of the list bounds the time step (an InteractionLoop does): "
+                                        "set scene.dt");
         say("healdem: dt = " + withUnit(dt, "µs") + " (the recommended dt: tc/100 of the lightest sphere pair)");
     }
     sizeHistory();
@@ -236,7 +239,6 @@ void Scene::start() {
     if (line != lastEffectsLine_) say(line);  // printed when a run starts with a new set
     lastEffectsLine_ = line;
     checkTimeStep(*this, forceDt, [this](const std::string& m) { say(m); });
-    checkEngineOrder();
     claimEngines();
     for (auto& e : engines) e->start(*this);
     fixed_ = fingerprint();

@@ -9,10 +9,10 @@
 #include <string>
 #include <vector>
 
-#include "../dem/Effects.hpp"
-#include "../dem/HealMat.hpp"
 #include "ContactStore.hpp"
+#include "Effects.hpp"
 #include "Engine.hpp"
+#include "Material.hpp"
 #include "Particles.hpp"
 #include "Wall.hpp"
 
@@ -48,7 +48,7 @@ public:
     Scene& operator=(const Scene&) = delete;
     const std::uint64_t id;  // unique in the process: which scene an engine serves (Engine::owner)
 
-    std::vector<HealMat> materials;
+    std::vector<std::shared_ptr<const Material>> materials;  // immutable copies (addMaterial)
     Particles particles;
     std::vector<Wall> walls;                 // at most one per (axis, side)
     std::vector<WallContacts> wallContacts;  // parallel to walls
@@ -65,12 +65,12 @@ public:
     Vector3r boxAtForces = Vector3r::Zero();  // box edges when the last forces were computed
 
     // Add n spheres of material `mat`; positions (n×3), radii (n), optional velocities. Returns
-    // the index of the first one. Mass from the material's density, kc from the material. The
+    // the index of the first one. Mass and kc from the material (Material::sphereMass, startKc). The
     // history of every contact, wall contacts included, is kept. Arrays held by views
     // (viewAnchor) are left to them: the scene goes on with copies.
     std::size_t addSpheres(const std::vector<Vector3r>& pos, const std::vector<Real>& radii, int mat,
                            const std::vector<Vector3r>& vel = {});
-    int addMaterial(const HealMat& m);
+    int addMaterial(const Material& m);  // validated, then kept as a copy; returns its index
     // Six walls at the faces of the box [lo, hi] (replacing any walls).
     void setBox(const Vector3r& lo, const Vector3r& hi, Real mu, Real kc);
     Wall& wall(const std::string& name);

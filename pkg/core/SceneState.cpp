@@ -1,6 +1,7 @@
 // saveState / loadState: the Scene as a state file (field list: doc/state-format.md).
 #include <stdexcept>
 
+#include "FieldState.hpp"
 #include "Scene.hpp"
 #include "StateFile.hpp"
 
@@ -8,15 +9,8 @@ namespace healdem {
 
 namespace {
 
-void saveSchedule(StateWriter& w, const std::string& pre, const Schedule& s) {
-    w.integer(pre + ".kind", static_cast<std::int64_t>(s.kind));
-    const Real p[6] = {s.v0, s.v1, s.t0, s.duration, s.amplitude, s.rate};
-    w.reals(pre + ".params", p, 6);
-    w.reals(pre + ".times", s.times);
-    w.reals(pre + ".values", s.values);
-}
-
-Schedule loadSchedule(StateReader& r, const std::string& pre) {
+// Format 1 (before the field tables) stored some parameters positionally.
+Schedule loadScheduleV1(StateReader& r, const std::string& pre) {
     Schedule s;
     const auto kind = r.integer(pre + ".kind");
     if (kind < 0 || kind > static_cast<std::int64_t>(Schedule::Kind::Table)) r.fail(pre + ": unknown schedule kind");
@@ -27,6 +21,36 @@ Schedule loadSchedule(StateReader& r, const std::string& pre) {
     s.times = r.reals(pre + ".times");
     s.values = r.reals(pre + ".values");
     return s;
+}
+
+Schedule loadSchedule(StateReader& r, const std::string& pre) {
+    if (r.version() == 1) return loadScheduleV1(r, pre);
+    Schedule s;
+    loadFields(r, pre, s);
+    return s;
+}
+
+std::shared_ptr<Material> loadMaterial(StateReader& r) {
+    const std::string kind = r.version() == 1 ? "HealMat" : r.text("material.kind");  // format 1 had HealMat only
+    auto m = makeMaterial(kind);
+    if (!m) r.fail("unknown material kind '" + kind + "'");
+    m->load(r);
+    return m;
+}
+
+Wall loadWallV1(StateReader& r) {
+    Wall wl;
+    const auto ints = r.integers("wall.ints");
+    const auto reals = r.reals("wall.reals");
+    if (ints.size() != 4 || reals.size() != 8) r.fail("wall: bad field sizes");
+    if (ints[0] < 0 || ints[0] > 2 || (ints[1] != -1 && ints[1] != 1)) r.fail("wall: bad axis or side");
+    wl.axis = static_cast<int>(ints[0]), wl.side = static_cast<int>(ints[1]);
+    if (ints[2] < 0 || ints[2] > 2) r.fail("wall: unknown mode");
+    wl.mode = static_cast<WallMode>(ints[2]);
+    wl.contacts = static_cast<int>(ints[3]);
+    wl.position = reals[0], wl.velocity = reals[1], wl.mu = reals[2], wl.kc = reals[3];
+    wl.mass = reals[4], wl.load = reals[5], wl.area = reals[6], wl.loadPosition = reals[7];
+    return wl;
 }
 
 template <class T>
@@ -49,9 +73,9 @@ void saveState(const Scene& s, const std::string& path) {
     w.reals("scene.box_at_forces", s.boxAtForces.data(), 3);
 
     w.integer("materials.count", static_cast<std::int64_t>(s.materials.size()));
-    for (const HealMat& m : s.materials) {
-        const Real v[9] = {m.density, m.k1, m.k2, m.kc, m.kt, m.mu, m.gamma_n, m.gamma_t, m.phi_f};
-        w.reals("material", v, 9);
+    for (const auto& m : s.materials) {
+        w.text("material.kind", m->kind());
+        m->save(w);
     }
 
     const Particles& p = s.particles;
@@ -70,12 +94,9 @@ void saveState(const Scene& s, const std::string& path) {
     w.integer("walls.count", static_cast<std::int64_t>(s.walls.size()));
     for (std::size_t k = 0; k < s.walls.size(); ++k) {
         const Wall& wl = s.walls[k];
-        const std::int64_t ints[4] = {wl.axis, wl.side, static_cast<std::int64_t>(wl.mode), wl.contacts};
-        w.integers("wall.ints", ints, 4);
-        const Real reals[8] = {wl.position, wl.velocity, wl.mu, wl.kc, wl.mass, wl.load, wl.area, wl.loadPosition};
-        w.reals("wall.reals", reals, 8);
-        saveSchedule(w, "wall.pressure", wl.pressure);
-        saveSchedule(w, "wall.motion", wl.motion);
+        saveFields(w, "wall", wl);
+        saveFields(w, "wall.pressure", wl.pressure);
+        saveFields(w, "wall.motion", wl.motion);
         w.reals("wall.history.delta_max", s.wallContacts[k].deltaMax);
         w.vectors("wall.history.xi", s.wallContacts[k].xi);
     }
@@ -118,14 +139,7 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     s.boxAtForces = Vector3r(box[0], box[1], box[2]);
 
     const auto nMat = r.integer("materials.count");
-    for (std::int64_t k = 0; k < nMat; ++k) {
-        const auto v = r.reals("material");
-        if (v.size() != 9) r.fail("material: expected 9 numbers");
-        HealMat m;
-        m.density = v[0], m.k1 = v[1], m.k2 = v[2], m.kc = v[3], m.kt = v[4], m.mu = v[5];
-        m.gamma_n = v[6], m.gamma_t = v[7], m.phi_f = v[8];
-        s.materials.push_back(m);
-    }
+    for (std::int64_t k = 0; k < nMat; ++k) s.materials.push_back(loadMaterial(r));
 
     const auto n = static_cast<std::size_t>(r.integer("particles.count"));
     Particles& p = s.particles;
@@ -149,16 +163,11 @@ std::unique_ptr<Scene> loadState(const std::string& path) {
     const auto nWalls = r.integer("walls.count");
     for (std::int64_t k = 0; k < nWalls; ++k) {
         Wall wl;
-        const auto ints = r.integers("wall.ints");
-        const auto reals = r.reals("wall.reals");
-        if (ints.size() != 4 || reals.size() != 8) r.fail("wall: bad field sizes");
-        if (ints[0] < 0 || ints[0] > 2 || (ints[1] != -1 && ints[1] != 1)) r.fail("wall: bad axis or side");
-        wl.axis = static_cast<int>(ints[0]), wl.side = static_cast<int>(ints[1]);
-        if (ints[2] < 0 || ints[2] > 2) r.fail("wall: unknown mode");
-        wl.mode = static_cast<WallMode>(ints[2]);
-        wl.contacts = static_cast<int>(ints[3]);
-        wl.position = reals[0], wl.velocity = reals[1], wl.mu = reals[2], wl.kc = reals[3];
-        wl.mass = reals[4], wl.load = reals[5], wl.area = reals[6], wl.loadPosition = reals[7];
+        if (r.version() == 1) {
+            wl = loadWallV1(r);
+        } else {
+            loadFields(r, "wall", wl);
+        }
         wl.pressure = loadSchedule(r, "wall.pressure");
         wl.motion = loadSchedule(r, "wall.motion");
         WallContacts wc;

@@ -94,24 +94,17 @@ std::string Schedule::describe() const {
 }
 
 void Schedule::validate(const std::string& name) const {
-    requireFinite(name + " value", v0);
-    requireFinite(name + " end value", v1);
-    requireFinite(name + " start time", t0, "µs");
-    requireFinite(name + " amplitude", amplitude);
-    requireFinite(name + " rate", rate);
+    checkFields(*this, name + " ");
     if (kind == Kind::CosineRamp || kind == Kind::Cosine) requirePositive(name + " duration", duration, "µs");
     if (kind == Kind::Table) {
         if (times.size() < 1 || times.size() != values.size())
             throw std::invalid_argument(name + ": needs as many times as values, at least one (got " +
                                         std::to_string(times.size()) + " times, " +
                                         std::to_string(values.size()) + " values)");
-        for (std::size_t k = 0; k < times.size(); ++k) {
-            requireFinite(name + " time[" + std::to_string(k) + "]", times[k], "µs");
-            requireFinite(name + " value[" + std::to_string(k) + "]", values[k]);
-            if (k > 0 && !(times[k] > times[k - 1]))
-                invalid(name + " time[" + std::to_string(k) + "]", times[k],
-                        "greater than time[" + std::to_string(k - 1) + "] (times must increase)", "µs");
-        }
+        for (std::size_t k = 1; k < times.size(); ++k)
+            if (!(times[k] > times[k - 1]))
+                invalid(name + " times[" + std::to_string(k) + "]", times[k],
+                        "greater than times[" + std::to_string(k - 1) + "] (times must increase)", "µs");
     }
 }
 

@@ -5,10 +5,24 @@
 #include <string>
 #include <vector>
 
+#include "Fields.hpp"
 #include "Math.hpp"
 
 namespace healdem {
 
+#define SCHEDULE_FIELDS(F)                                                                          \
+    F(Kind, kind, Kind::Constant, "", valid::oneOf(0, 4, " (constant, cosine ramp, cosine, linear, table)"), \
+      ReadOnly, "the kind of function")                                                              \
+    F(Real, v0, 0, "", valid::finite(), ReadOnly, "value (before t0)")                                 \
+    F(Real, v1, 0, "", valid::finite(), ReadOnly, "cosine ramp: end value")                           \
+    F(Real, t0, 0, "µs", valid::finite(), ReadOnly, "start time")                                      \
+    F(Real, duration, 0, "µs", valid::finite(), ReadOnly, "cosine ramp: duration; cosine: period")     \
+    F(Real, amplitude, 0, "", valid::finite(), ReadOnly, "cosine: amplitude")                          \
+    F(Real, rate, 0, "1/µs", valid::finite(), ReadOnly, "linear: rate (value per µs)")                 \
+    F(std::vector<Real>, times, {}, "µs", valid::finite(), ReadOnly, "table: increasing times")        \
+    F(std::vector<Real>, values, {}, "", valid::finite(), ReadOnly, "table: values at the times")
+
+// The values are in the unit of what the schedule drives: 1e9 Pa for a pressure, mm for a position.
 struct Schedule {
     enum class Kind : int {
         Constant = 0,    // v0
@@ -17,9 +31,7 @@ struct Schedule {
         Linear = 3,      // v0 + rate (t - t0) for t >= t0, v0 before
         Table = 4,       // piecewise linear through (times[k], values[k]); constant outside
     };
-    Kind kind = Kind::Constant;
-    Real v0 = 0, v1 = 0, t0 = 0, duration = 0, amplitude = 0, rate = 0;
-    std::vector<Real> times, values;
+    HEALDEM_FIELDS(Schedule, SCHEDULE_FIELDS)
 
     static Schedule constant(Real v);
     // Herbst & Luding's smooth pressure rise and co-sinusoidal release
@@ -32,7 +44,7 @@ struct Schedule {
 
     Real operator()(Real t) const;
     std::string describe() const;
-    void validate(const std::string& name) const;  // throws std::invalid_argument naming `name`
+    void validate(const std::string& name = "Schedule") const;  // throws std::invalid_argument naming `name`
 };
 
 }  // namespace healdem

@@ -132,9 +132,9 @@ StateReader::StateReader(const std::string& path) : path_(path) {
     if (buf_.size() < sizeof kMagic || std::memcmp(buf_.data(), kMagic, sizeof kMagic) != 0)
         fail("not a healdem state file (bad magic)");
     if (buf_.size() < head + 8) fail("truncated (" + std::to_string(buf_.size()) + " bytes)");
-    const auto version = get<std::uint32_t>(buf_, sizeof kMagic);
-    if (version != kStateFormatVersion)
-        fail("format version " + std::to_string(version) + ", this healdem reads version " +
+    version_ = get<std::uint32_t>(buf_, sizeof kMagic);
+    if (version_ < 1 || version_ > kStateFormatVersion)
+        fail("format version " + std::to_string(version_) + ", this healdem reads versions 1 to " +
              std::to_string(kStateFormatVersion));
     const auto body = get<std::uint64_t>(buf_, sizeof kMagic + 4);
     if (buf_.size() != head + body + 8)
@@ -215,6 +215,12 @@ bool StateReader::next(const std::string& name) const {
     if (pos_ + 2 > end_) return false;
     const auto len = get<std::uint16_t>(buf_, pos_);
     return pos_ + 2 + len <= end_ && buf_.compare(pos_ + 2, len, name) == 0 && len == name.size();
+}
+
+std::string StateReader::nextName() const {
+    if (pos_ + 2 > end_) return "";
+    const auto len = get<std::uint16_t>(buf_, pos_);
+    return pos_ + 2 + len <= end_ ? buf_.substr(pos_ + 2, len) : "";
 }
 
 void StateReader::expectEnd() {

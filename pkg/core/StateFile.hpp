@@ -15,7 +15,8 @@ namespace healdem {
 
 class Scene;
 
-constexpr std::uint32_t kStateFormatVersion = 1;
+// Version 2: parameters stored by name (FieldState.hpp). Version 1 files still load.
+constexpr std::uint32_t kStateFormatVersion = 2;
 
 class StateWriter {
 public:
@@ -49,6 +50,8 @@ public:
     std::vector<std::uint8_t> bytes(const std::string& name);
     std::vector<Vector3r> vectors(const std::string& name);
     bool next(const std::string& name) const;  // whether the next field is `name` (optional fields)
+    std::string nextName() const;               // the next field's name ("" at the end)
+    std::uint32_t version() const { return version_; }  // the file's format version
     void expectEnd();
     const std::string& path() const { return path_; }
     [[noreturn]] void fail(const std::string& what) const;
@@ -57,6 +60,7 @@ private:
     const char* field(const std::string& name, std::uint8_t type, std::size_t width, std::size_t& count);
     std::string path_, buf_;
     std::size_t pos_ = 0, end_ = 0;
+    std::uint32_t version_ = 0;
 };
 
 void saveState(const Scene& scene, const std::string& path);

@@ -7,14 +7,9 @@
 namespace healdem {
 
 void Wall::validate() const {
-    if (axis < 0 || axis > 2) invalid("Wall.axis", axis, "0, 1 or 2 (x, y, z)");
-    if (side != -1 && side != 1) invalid("Wall.side", side, "-1 (minus wall) or +1 (plus wall)");
+    if (axis < 0 || axis > 2 || (side != -1 && side != 1)) checkFields(*this, "Wall.");  // throws; name() needs both
     const std::string n = "Wall " + name();
-    requireFinite(n + " position", position, "mm");
-    requireFinite(n + " velocity", velocity, "mm/µs");
-    requireNonNegative(n + " mu", mu);
-    requireNonNegative(n + " kc", kc, "mg/µs²");
-    requireNonNegative(n + " mass", mass, "mg (0: one layer of particles)");
+    checkFields(*this, n + " ");
     if (mode == WallMode::Pressure) pressure.validate(n + " pressure");
     if (mode == WallMode::Motion) motion.validate(n + " motion");
 }

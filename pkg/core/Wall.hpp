@@ -7,6 +7,7 @@
 #pragma once
 #include <string>
 
+#include "Fields.hpp"
 #include "Math.hpp"
 #include "Schedule.hpp"
 
@@ -14,24 +15,30 @@ namespace healdem {
 
 enum class WallMode : int { Fixed = 0, Pressure = 1, Motion = 2 };
 
-struct Wall {
-    int axis = 2;          // 0, 1, 2 for x, y, z
-    int side = -1;         // -1: the "minus" wall (inward normal +axis), +1: the "plus" wall
-    Real position = 0;     // coordinate of the plane along `axis` [mm]
-    Real velocity = 0;     // velocity of the plane along `axis` [mm/µs]
-    Real mu = 0;           // wall friction coefficient μ_wall [-]
-    Real kc = 0;           // wall adhesion stiffness kc_wall, used unmixed as the contact's k'c [mg/µs²]
+#define WALL_FIELDS(F)                                                                                 \
+    F(int, axis, 2, "", valid::oneOf(0, 2, " (x, y, z)"), Init, "the axis the wall is normal to")       \
+    F(int, side, -1, "", valid::sign(" (-1: the minus wall, pushing towards +axis)"), Init,             \
+      "which wall of the axis")                                                                          \
+    F(Real, position, 0, "mm", valid::finite(), Param, "plane coordinate along the axis")                \
+    F(Real, velocity, 0, "mm/µs", valid::finite(), Param, "plane velocity along the axis")               \
+    F(Real, mu, 0, "", valid::atLeast(0), Param, "wall friction coefficient μ_wall")                     \
+    F(Real, kc, 0, "mg/µs²", valid::atLeast(0), Param, "wall adhesion kc_wall, used unmixed as the contact's k'c") \
+    F(WallMode, mode, WallMode::Fixed, "", valid::oneOf(0, 2, " (fixed, pressure, motion)"), ReadOnly,   \
+      "FIXED, PRESSURE or MOTION (set by fix, set_pressure, set_motion)")                               \
+    F(Real, mass, 0, "mg", valid::atLeast(0, " (0: one layer of particles, set when a run starts)"), ReadOnly, \
+      "pressure mode: the wall's mass")                                                                  \
+    F(Real, loadPosition, 0, "mm", valid::any(), State, "the position at which load was computed")      \
+    F(Real, load, 0, "1e3 N", valid::any(), State, "force of its contacts pushing it out, last step")   \
+    F(Real, area, 0, "mm²", valid::any(), State, "face area, last step")                                \
+    F(int, contacts, 0, "", valid::any(), State, "number of particles touching it, last step")
 
-    WallMode mode = WallMode::Fixed;
-    Real mass = 0;         // pressure mode [mg]; 0: the default, set when a run starts (doc/engine.md)
+struct Wall {
+    // The measured fields (State) are set by the interaction loop every step: load = Σ f_n over
+    // the wall's contacts at loadPosition (before the wall moved); area = the product of the other
+    // two box edges.
+    HEALDEM_FIELDS(Wall, WALL_FIELDS)
     Schedule pressure;     // pressure mode: p(t) [1e9 Pa], pushing the wall into the sample
     Schedule motion;       // motion mode: position x(t) [mm]
-
-    // Measured by the interaction loop every step.
-    Real loadPosition = 0; // the position at which `load` was computed (before the wall moved) [mm]
-    Real load = 0;         // Σ f_n over the wall's contacts: the force pushing it outward [1e3 N]
-    Real area = 0;         // current face area, the product of the other two box edges [mm²]
-    int contacts = 0;      // number of touching particles
 
     // Unit normal pointing into the sample (from the wall to a particle touching it).
     Vector3r inwardNormal() const {

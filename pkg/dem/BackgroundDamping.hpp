@@ -2,22 +2,24 @@
 // 2008 Sect. 2.4): f_i -= γb v_i, q_i -= γbr a_i² ω_i (the torque only when rotation is active).
 #pragma once
 #include "../core/Engine.hpp"
+#include "../core/Fields.hpp"
 #include "../core/Scene.hpp"
-#include "../core/Validate.hpp"
 
 namespace healdem {
 
+#define BACKGROUND_DAMPING_FIELDS(F)                                                                   \
+    F(Real, gammaB, 2e-4, "mg/µs", valid::atLeast(0), Param, "translational background viscosity γb") \
+    F(Real, gammaBr, 5e-5, "mg/µs", valid::atLeast(0), Param, "rotational background viscosity γbr")
+
 class BackgroundDamping : public Engine {
 public:
-    Real gammaB = 2e-4;   // translational background viscosity γb [mg/µs]
-    Real gammaBr = 5e-5;  // rotational background viscosity γbr [mg/µs]
+    HEALDEM_FIELDS(BackgroundDamping, BACKGROUND_DAMPING_FIELDS)
 
     std::string name() const override { return "BackgroundDamping"; }
-    void validate() const {
-        requireNonNegative("BackgroundDamping.gamma_b", gammaB, "mg/µs");
-        requireNonNegative("BackgroundDamping.gamma_br", gammaBr, "mg/µs");
-    }
-    void declare(Effects& fx) const override { fx.backgroundDamping = gammaB > 0 || gammaBr > 0; }
+    void validate() const { checkFields(*this, "BackgroundDamping."); }
+    void declare(const Scene&, Effects& fx) const override;
+    // A pure dashpot on the lightest sphere (γb) and on its rotation (γbr, with rotation).
+    void oscillators(const Scene& scene, std::vector<Oscillator>& b) const override;
     void start(Scene&) override { validate(); }
     bool shared() const override { return true; }
     void action(Scene& scene) override {

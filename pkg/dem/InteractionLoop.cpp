@@ -13,7 +13,7 @@
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
 #include "ScGeom.hpp"
-#include "../core/StateFile.hpp"
+#include "../core/FieldState.hpp"
 
 namespace healdem {
 
@@ -294,7 +294,7 @@ void InteractionLoop::start(Scene& scene) {
     unitPhys_.resize(nMat_ * nMat_);
     for (std::size_t a = 0; a < nMat_; ++a)
         for (std::size_t b = 0; b < nMat_; ++b)
-            unitPhys_[a * nMat_ + b] = Ip2_HealMat_HealMat_HealPhys::go(scene.materials[a], scene.materials[b], 1);
+            unitPhys_[a * nMat_ + b] = Ip2_HealMat_HealMat_HealPhys::go(healMat(scene, a), healMat(scene, b), 1);
     // The pair loop takes δ* and the plastic slope of each pair from its own arrays and never
     // needs δf: a NaN makes any reader of the loop's constants that would want it fail loudly
     // instead of reading the value for a12 = 1.
@@ -310,7 +310,7 @@ void InteractionLoop::recheck(Scene& scene) {
     unitWallPhys_.resize(scene.walls.size() * nMat_);
     for (std::size_t w = 0; w < scene.walls.size(); ++w)
         for (std::size_t a = 0; a < nMat_; ++a)
-            unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(scene.materials[a], scene.walls[w], 1);
+            unitWallPhys_[w * nMat_ + a] = Ip2_HealMat_Wall_HealPhys::go(healMat(scene, a), scene.walls[w], 1);
     const Effects& fx = scene.effects;
     // One instantiation per reachable effect set: adhesion, normal viscosity, and friction with
     // or without tangential viscosity (which needs friction): 2 x 2 x 3 = 12 kernels.
@@ -660,14 +660,10 @@ void InteractionLoop::sumWallLoads(Scene& s) {
 }
 
 void InteractionLoop::save(StateWriter& w) const {
-    w.integer("interaction_loop.general_kernel", generalKernel);
-    w.integer("interaction_loop.wall_geometry", wallGeometry);
-    w.integer("interaction_loop.adopt_overlaps", adoptOverlaps);
+    saveFields(w, "interaction_loop", *this);
 }
 void InteractionLoop::load(StateReader& r) {
-    generalKernel = r.integer("interaction_loop.general_kernel") != 0;
-    wallGeometry = r.integer("interaction_loop.wall_geometry") != 0;
-    adoptOverlaps = r.integer("interaction_loop.adopt_overlaps") != 0;
+    loadFields(r, "interaction_loop", *this);
 }
 
 }  // namespace healdem

@@ -17,10 +17,18 @@
 #include <vector>
 
 #include "../core/Engine.hpp"
+#include "../core/Fields.hpp"
 #include "../core/Scene.hpp"
+#include "ContactModel.hpp"
 #include "HealPhys.hpp"
 
 namespace healdem {
+
+#define INTERACTION_LOOP_FIELDS(F)                                                                              \
+    F(bool, generalKernel, false, "", valid::any(), Param, "run the all-effects kernel whatever the scene has (for checks)") \
+    F(bool, wallGeometry, true, "", valid::any(), ReadOnly, "an Ig2_Wall_Sphere_ScGeom functor was given (needed with walls)") \
+    F(bool, adoptOverlaps, false, "", valid::any(), Param,                                                     \
+      "start the virgin overlaps of a configuration placed by hand as contacts loaded to min(delta, delta*) instead of refusing them")
 
 // What a cross pair leaves: computed by i's owner, which keeps i's side and hands j's side to j's
 // owner. j's side is added as force[j] -= f, torque[j] -= minusQj: subtracting +0 changes no
@@ -52,13 +60,15 @@ struct alignas(64) CrossProgress {
 
 class InteractionLoop : public Engine {
 public:
-    bool generalKernel = false;  // run the all-effects kernel whatever the scene has (for tests)
-    bool wallGeometry = true;    // an Ig2_Wall_Sphere_ScGeom functor was given (needed with walls)
-    // A virgin contact overlapping by more than δ* in a configuration placed by hand
-    // (Scene::placedByHand) is refused when a run starts (a placement error) unless this is set:
-    // then every virgin overlap of it becomes a contact loaded to δmax = min(δ, δ*), e.g. for a
-    // packing made by another code. Contacts a run makes always start virgin.
-    bool adoptOverlaps = false;
+    // adoptOverlaps: a virgin contact overlapping by more than δ* in a configuration placed by
+    // hand (Scene::placedByHand) is refused when a run starts (a placement error) unless this is
+    // set: then every virgin overlap of it becomes a contact loaded to δmax = min(δ, δ*), e.g. for
+    // a packing made by another code. Contacts a run makes always start virgin.
+    HEALDEM_FIELDS(InteractionLoop, INTERACTION_LOOP_FIELDS)
+    void validate() const {}
+    // The contact law's effects and time-step branches (ContactModel.hpp).
+    void declare(const Scene& s, Effects& fx) const override { declareContactEffects(s, fx); }
+    void oscillators(const Scene& s, std::vector<Oscillator>& b) const override { contactOscillators(s, b); }
 
     std::string name() const override { return "InteractionLoop"; }
     bool shared() const override { return true; }

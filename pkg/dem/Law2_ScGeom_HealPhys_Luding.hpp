@@ -9,7 +9,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "Effects.hpp"
+#include "EffectSet.hpp"
 #include "HealPhys.hpp"
 #include "ScGeom.hpp"
 

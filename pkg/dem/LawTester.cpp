@@ -8,7 +8,7 @@
 #include "../common/Leapfrog.hpp"
 #include "../core/Validate.hpp"
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
-#include "TimeStep.hpp"
+#include "../core/TimeStep.hpp"
 
 namespace healdem {
 

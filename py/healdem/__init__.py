@@ -21,6 +21,7 @@ from ._healdem import (
     Recorder,
     Scene,
     Schedule,
+    ScheduleKind,
     UnstableRunError,
     Wall,
     WallController,
@@ -28,11 +29,12 @@ from ._healdem import (
     harmonic_mean,
 )
 from .lawtester import LawTester
+from . import parameters  # noqa: F401
 
 __version__ = "0.1.0"
 __all__ = [
     "BackgroundDamping", "Branch", "Collider", "Engine", "ForceResetter", "HealMat", "HealPhys",
     "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom", "InteractionLoop", "Ip2_HealMat_HealMat_HealPhys",
     "Law2_ScGeom_HealPhys_Luding", "LawTester", "NewtonIntegrator", "Recorder", "STATE_FORMAT_VERSION", "Scene",
-    "Schedule", "UnstableRunError", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",
+    "Schedule", "ScheduleKind", "UnstableRunError", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",
 ]

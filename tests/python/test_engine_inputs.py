@@ -211,7 +211,8 @@ def test_state_file_of_another_version_is_refused(state_file):
     data = bytearray(state_file.read_bytes())
     data[8:12] = struct.pack("<I", healdem.STATE_FORMAT_VERSION + 1)
     state_file.write_bytes(bytes(data))
-    with pytest.raises(RuntimeError, match=r"format version 2, this healdem reads version 1"):
+    with pytest.raises(RuntimeError, match=rf"format version {healdem.STATE_FORMAT_VERSION + 1}, this healdem reads versions 1 to "
+                       rf"{healdem.STATE_FORMAT_VERSION}"):
         healdem.Scene.load(str(state_file))
 
 

@@ -92,7 +92,7 @@ def test_live_kc_and_mixing_from_python():
     ],
 )
 def test_invalid_material_is_refused_by_name(kwargs, name):
-    with pytest.raises(ValueError, match=rf"^{name} = .* must be"):
+    with pytest.raises(ValueError, match=rf"^HealMat\.{name} = .* must be"):
         healdem.HealMat(**kwargs)
     mat = healdem.HealMat()
     key, value = next(iter(kwargs.items()))

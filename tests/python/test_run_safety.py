@@ -332,11 +332,11 @@ def test_state_files_with_impossible_structure_are_refused(tmp_path):
     path = tmp_path / "s.hdem"
     s.save(str(path))
     data = bytearray(path.read_bytes())
-    name = b"wall.ints"
+    name = b"wall.axis"
     at = data.find(struct.pack("<H", len(name)) + name) + 2 + len(name) + 9
     data[at:at + 8] = struct.pack("<q", 100000)      # axis of the first wall
     path.write_bytes(with_checksum(data))
-    with pytest.raises(RuntimeError, match="wall: bad axis or side"):
+    with pytest.raises(RuntimeError, match="wall.axis = 100000 is out of range: must be an integer from 0 to 2"):
         healdem.Scene.load(str(path))
 
 

@@ -47,7 +47,7 @@ def test_messages_give_six_significant_digits_and_units():
     s = healdem.Scene()
     with pytest.raises(ValueError, match=r"^dt = -0.00123457 µs is invalid: must be > 0 \(or 0: the recommended"):
         s.dt = -0.0012345678912345
-    with pytest.raises(ValueError, match=r"^kc = -1.23457 mg/µs² is invalid: must be >= 0$"):
+    with pytest.raises(ValueError, match=r"^HealMat\.kc = -1.23457 mg/µs² is invalid: must be >= 0$"):
         healdem.HealMat(kc=-1.2345678912345)
 
 

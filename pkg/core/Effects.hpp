@@ -1,9 +1,11 @@
-// The physical effects a scene has, derived when a run starts (ARCHITECTURE.md "Pay only for the
-// effects a scene has"), and the compile-time effect sets the contact kernel is specialised for.
+// The physical effects a scene has, derived when a run starts from what its engines declare
+// (Engine::declare: the contact law from its materials, particles and walls, the background
+// damping, a healing engine's reachable kc). ARCHITECTURE.md "Pay only for the effects a scene
+// has": the contact kernel and every engine are chosen or specialised for this set.
 #pragma once
 #include <string>
 
-#include "../core/Math.hpp"
+#include "Math.hpp"
 
 namespace healdem {
 
@@ -23,16 +25,7 @@ struct Effects {
     Effects united(const Effects& o) const; // the effects of both
 };
 
-// Effects of the scene's particles, walls and engines (engines add theirs via Engine::declare).
+// What the scene's engines declare, in list order; a reachable kc > 0 means adhesion.
 Effects deriveEffects(const Scene& scene);
-
-// Compile-time effect set of a specialised contact kernel.
-template <bool A, bool F, bool VN, bool VT>
-struct EffectSet {
-    static constexpr bool adhesion = A;
-    static constexpr bool friction = F;
-    static constexpr bool normalViscosity = VN;
-    static constexpr bool tangentialViscosity = F && VT;
-};
 
 }  // namespace healdem

@@ -1,10 +1,11 @@
-// Every engine type healdem has, by name (for state files; each engine saves and loads itself,
-// beside its class).
+// Every engine and material type healdem has, by name (for state files; each saves and loads
+// itself, beside its class).
 #include "../common/Collider.hpp"
 #include "../common/ForceResetter.hpp"
 #include "../common/NewtonIntegrator.hpp"
 #include "../common/Recorder.hpp"
 #include "BackgroundDamping.hpp"
+#include "HealMat.hpp"
 #include "InteractionLoop.hpp"
 #include "WallController.hpp"
 
@@ -18,6 +19,11 @@ std::shared_ptr<Engine> makeEngine(const std::string& name) {
     if (name == "WallController") return std::make_shared<WallController>();
     if (name == "NewtonIntegrator") return std::make_shared<NewtonIntegrator>();
     if (name == "Recorder") return std::make_shared<Recorder>();
+    return nullptr;
+}
+
+std::shared_ptr<Material> makeMaterial(const std::string& kind) {
+    if (kind == "HealMat") return std::make_shared<HealMat>();
     return nullptr;
 }
 

@@ -1,9 +1,8 @@
 #include "Effects.hpp"
 
 #include <algorithm>
-#include <vector>
 
-#include "../core/Scene.hpp"
+#include "Scene.hpp"
 
 namespace healdem {
 
@@ -41,32 +40,8 @@ Effects Effects::united(const Effects& o) const {
 
 Effects deriveEffects(const Scene& scene) {
     Effects fx;
-    const Particles& p = scene.particles;
-    std::vector<bool> used(scene.materials.size(), false);
-    for (std::size_t i = 0; i < p.size(); ++i) {
-        const std::int32_t m = p.material[i];
-        if (m >= 0 && static_cast<std::size_t>(m) < used.size()) used[m] = true;  // validated when a run starts
-        if (p.kc[i] > 0) fx.adhesion = true;
-    }
-    bool anyKt = false, anyMu = false, anyGammaT = false;
-    for (std::size_t m = 0; m < used.size(); ++m) {
-        if (!used[m]) continue;
-        const HealMat& mat = scene.materials[m];
-        fx.normalViscosity = fx.normalViscosity || mat.gamma_n > 0;
-        anyKt = anyKt || mat.kt > 0;
-        anyGammaT = anyGammaT || mat.gamma_t > 0;
-        anyMu = anyMu || mat.mu > 0;
-    }
-    for (const Wall& w : scene.walls) {
-        fx.adhesion = fx.adhesion || w.kc > 0;
-        anyMu = anyMu || w.mu > 0;
-    }
-    for (const auto& e : scene.engines) e->declare(fx);
+    for (const auto& e : scene.engines) e->declare(scene, fx);
     fx.adhesion = fx.adhesion || fx.kcReachable > 0;
-    // Friction needs a Coulomb limit and something to resist sliding (MODEL.md "Tangential force").
-    fx.friction = anyMu && (anyKt || anyGammaT);
-    fx.tangentialViscosity = fx.friction && anyGammaT;
-    fx.rotation = fx.friction;
     return fx;
 }
 

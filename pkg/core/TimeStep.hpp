@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "../core/Math.hpp"
+#include "Math.hpp"
 
 namespace healdem {
 
@@ -48,6 +48,8 @@ constexpr Real kCoarseDtFactor = 5;
 constexpr Real kAdhesiveSteps = 5;
 
 TimeStepInfo estimateTimeStep(std::vector<Oscillator> branches);
+// From the branches the scene's engines declare (Engine::oscillators); all figures infinite if
+// none does (no engine computes contacts).
 TimeStepInfo estimateTimeStep(const Scene& scene);
 
 // Throws std::invalid_argument if dt > dtStable unless `force` (then `warn` gets the message);

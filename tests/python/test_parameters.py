@@ -1,0 +1,67 @@
+"""One registration per parameter (pkg/core/Fields.hpp): the Python face every field table gives
+its class — keyword and positional construction, type and range checks that name the parameter
+and keep the old value, an evaluable repr, and the units in the docstrings."""
+import math
+
+import pytest
+
+import healdem
+
+EVERY = [healdem.HealMat, healdem.Wall, healdem.Collider, healdem.BackgroundDamping, healdem.Recorder]
+
+
+@pytest.mark.parametrize("cls", EVERY)
+def test_repr_builds_the_same_object(cls):
+    o = cls()
+    assert repr(eval(repr(o), vars(healdem))) == repr(o)
+    assert repr(o).startswith(cls.__name__ + "(")
+
+
+def test_keywords_positions_and_unknown_names():
+    assert healdem.Recorder(25).interval == 25
+    assert healdem.Wall(0, 1, 0.5).name == "x+" and healdem.Wall(0, 1, 0.5).position == 0.5
+    with pytest.raises(TypeError, match=r"Collider\(\) got an unknown parameter 'skn'; valid: skin, rebuild_every"):
+        healdem.Collider(skn=0.1)
+    with pytest.raises(TypeError, match=r"Recorder\(\) got interval twice"):
+        healdem.Recorder(10, interval=20)
+    with pytest.raises(TypeError, match=r"takes at most 1 positional arguments \(interval\), 2 given"):
+        healdem.Recorder(10, 20)
+
+
+def test_types_are_checked():
+    with pytest.raises(TypeError, match=r"Recorder.interval = 2.5 is invalid: must be an integer"):
+        healdem.Recorder(interval=2.5)
+    with pytest.raises(TypeError, match=r"HealMat.kc = 'soft' is invalid: must be a number"):
+        healdem.HealMat(kc="soft")
+    with pytest.raises(TypeError, match=r"InteractionLoop.adopt_overlaps = 1 is invalid: must be True or False"):
+        healdem.InteractionLoop(adopt_overlaps=1)
+
+
+def test_a_refused_value_leaves_the_object_as_it_was():
+    m = healdem.HealMat(k2=6.0)
+    with pytest.raises(ValueError, match=r"HealMat.k1 = 7 mg/µs² is invalid: must be 0 < k1 < k2"):
+        m.k1 = 7.0
+    assert m.k1 == 2.5
+    d = healdem.BackgroundDamping()
+    with pytest.raises(ValueError, match=r"BackgroundDamping.gamma_b = -1 mg/µs is invalid: must be >= 0"):
+        d.gamma_b = -1.0
+    assert d.gamma_b == 2e-4
+    w = healdem.Wall()
+    with pytest.raises(ValueError, match=r"Wall z- mu = nan is invalid: must be >= 0"):
+        w.mu = math.nan
+    assert w.mu == 0.0
+    with pytest.raises(ValueError, match=r"Wall.axis = 3 is invalid: must be an integer from 0 to 2"):
+        healdem.Wall(axis=3)
+    with pytest.raises(AttributeError):
+        w.axis = 1  # set at construction only
+
+
+def test_keyword_construction_validates_all_together():
+    m = healdem.HealMat(k1=6.0, k2=8.0)  # k1 > the default k2, fine with the new k2
+    assert (m.k1, m.k2) == (6.0, 8.0)
+
+
+def test_docstrings_carry_unit_range_and_type():
+    doc = healdem.Collider.skin.__doc__
+    assert "[mm]" in doc and ">= 0 (0: 0.2 x the mean radius" in doc and "(float)" in doc
+    assert "[steps]" in healdem.Recorder.interval.__doc__

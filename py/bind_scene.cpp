@@ -24,6 +24,7 @@
 #include "../pkg/core/Scene.hpp"
 #include "../pkg/core/StateFile.hpp"
 #include "../pkg/dem/BackgroundDamping.hpp"
+#include "../pkg/dem/HealingEngine.hpp"
 #include "../pkg/dem/InteractionLoop.hpp"
 #include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "../pkg/dem/Law2_ScGeom_HealPhys_Luding.hpp"
@@ -233,6 +234,17 @@ table(): dict of numpy arrays.)doc");
             return d;
         }, "every column as a numpy array (counts as int64), by name");
 
+    auto healing = py::class_<HealingEngine, Engine, std::shared_ptr<HealingEngine>>(m, "HealingEngine", R"doc(
+Local self-healing (Herbst & Luding 2008 Sect. 4): HealingEngine(alpha=0.9, tau_d=0.004, k_sh=5.0).
+Every tau_d [µs] of simulated time (0: every step) each particle-particle contact with
+f_n <= -alpha k'c delta that is separating (delta_dot < 0) gives both particles kc = k_sh, once;
+f_n, delta and delta_dot are those the contact law computed in that step. preemptive=True: every
+particle starts with kc = k_sh, no detection. Goes after the InteractionLoop.)doc");
+    healing.def(py_fields::init<HealingEngine>("HealingEngine"));
+    py_fields::bind<HealingEngine>(healing, "HealingEngine");
+    healing.def("interval", &HealingEngine::interval, py::arg("scene"),
+                "steps between sweeps, ceil(tau_d/dt) (1 for tau_d = 0) [steps]");
+
     // Functor tags: the interaction loop's dispatch is fixed (one law), the list says which.
     py::class_<Ig2_Sphere_Sphere_ScGeom>(m, "Ig2_Sphere_Sphere_ScGeom").def(py::init<>());
     py::class_<Ig2_Wall_Sphere_ScGeom>(m, "Ig2_Wall_Sphere_ScGeom").def(py::init<>());
@@ -408,6 +420,18 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
              "effects found when the last run started")
         .def_readonly("messages", &Scene::messages, "what the last run start said (effects line, warnings)")
         .def_readwrite("log", &Scene::log, "called with each message of a run start (default: print); None: silent")
+        .def(
+            "healed_fractions",
+            [](const Scene& s) {
+                const HealedFractions f = healedFractions(s);
+                py::dict d;
+                d["one"] = f.one;
+                d["two"] = f.two;
+                d["contacts"] = f.contacts;
+                return d;
+            },
+            "of the touching particle-particle contacts, the fractions with at least one healed partner "
+            "('one', the paper's xi) and with both ('two'), and their number ('contacts')")
         .def("__repr__", &sceneRepr)
         .def("time_step", [](Scene& s) {
             if (!s.running()) s.effects = deriveEffects(s);  // inside a run its effects stand

@@ -17,6 +17,7 @@ void ContactStore::merge(std::vector<Pair> fresh, std::vector<ImageShift> freshS
     shift = std::move(freshShift);
     deltaMax = std::move(dm);
     xi = std::move(x);
+    if (!snapshot.empty()) snapshot.assign(pairs.size(), NormalSnapshot{0, 0, 0});  // asked for: keep it sized
     ++version;
 }
 

@@ -23,12 +23,21 @@ struct ImageShift {
     std::int32_t s[3];
 };
 
+// What the law computed for a pair in one step, for an engine that asked for it (healing
+// detection): the total normal force f_n (dashpot included), δ and δ̇; all 0 if not touching.
+struct NormalSnapshot {
+    Real fn, delta, deltaDot;  // [1e3 N], [mm], [mm/µs] (δ̇ > 0 approaching)
+};
+
 struct ContactStore {
     std::vector<Pair> pairs;
     std::vector<ImageShift> shift;   // per pair (read when the list changes, not every step)
     std::vector<Real> deltaMax;      // 0 for a pair not touching
     std::vector<Vector3r> xi;        // empty unless tangential history is kept
     bool tangential = false;         // keep ξ (the scene has friction)
+    // Per pair, when not empty: the law's values of the step (the InteractionLoop fills it while
+    // it is not empty; an engine that needs them sizes it before that step and clears it after).
+    std::vector<NormalSnapshot> snapshot;
     std::uint64_t version = 0;       // changes whenever the pair list does (caches key on it)
 
     std::size_t size() const { return pairs.size(); }

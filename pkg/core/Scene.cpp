@@ -340,17 +340,20 @@ void Scene::checkEngineOrder() const {
         return -1L;
     };
     for (const char* kind : {"ForceResetter", "Collider", "InteractionLoop", "BackgroundDamping", "WallController",
-                             "NewtonIntegrator"})
+                             "NewtonIntegrator", "HealingEngine"})
         if (count(kind) > 1)
             throw std::invalid_argument(std::string("engines: ") + std::to_string(count(kind)) + " " + kind +
                                         "s; a step needs exactly one (each would act once more per step)");
     const long reset = where("ForceResetter"), collider = where("Collider"), loop = where("InteractionLoop"),
                damping = where("BackgroundDamping"), controller = where("WallController"),
-               newton = where("NewtonIntegrator");
+               newton = where("NewtonIntegrator"), healing = where("HealingEngine");
     if (newton < 0) throw std::invalid_argument("engines: no NewtonIntegrator: nothing would move the particles" + example);
     if (reset < 0)
         throw std::invalid_argument("engines: no ForceResetter: forces would add up from step to step" + example);
     if (loop >= 0 && collider < 0) throw std::invalid_argument("engines: an InteractionLoop needs a Collider before it");
+    if (healing >= 0 && loop < 0)
+        throw std::invalid_argument("engines: a HealingEngine needs an InteractionLoop before it (it reads the contact "
+                                    "forces of the step)");
     auto order = [&](long a, long b, const std::string& first, const std::string& second, const std::string& why) {
         if (a >= 0 && b >= 0 && a > b)
             throw std::invalid_argument("engine order: " + first + " must come before " + second + " (" + why + ")");
@@ -361,6 +364,7 @@ void Scene::checkEngineOrder() const {
     order(loop, newton, "InteractionLoop", "NewtonIntegrator", "the particles would move on last step's forces");
     order(damping, newton, "BackgroundDamping", "NewtonIntegrator", "its forces would be erased unused");
     order(loop, controller, "InteractionLoop", "WallController", "the walls would move on last step's loads");
+    order(loop, healing, "InteractionLoop", "HealingEngine", "it detects damage from the forces of the step");
     for (const Wall& w : walls)
         if (w.mode != WallMode::Fixed && controller < 0)
             throw std::invalid_argument("engines: wall " + w.name() + " is " +

@@ -6,6 +6,7 @@
 #include "../common/Recorder.hpp"
 #include "BackgroundDamping.hpp"
 #include "HealMat.hpp"
+#include "HealingEngine.hpp"
 #include "InteractionLoop.hpp"
 #include "WallController.hpp"
 
@@ -19,6 +20,7 @@ std::shared_ptr<Engine> makeEngine(const std::string& name) {
     if (name == "WallController") return std::make_shared<WallController>();
     if (name == "NewtonIntegrator") return std::make_shared<NewtonIntegrator>();
     if (name == "Recorder") return std::make_shared<Recorder>();
+    if (name == "HealingEngine") return std::make_shared<HealingEngine>();
     return nullptr;
 }
 

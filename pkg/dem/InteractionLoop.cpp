@@ -47,6 +47,7 @@ struct PairView {
     const std::int32_t* material;
     Vector3r *force, *torque, *xi;  // xi: null without tangential history
     Real* deltaMax;
+    NormalSnapshot* snapshot;       // null unless an engine asked for the law's values (healing)
     const HealPhys* unitPhys;       // per material pair (Ip2 with a12 = 1)
     std::size_t nMat;
     Real dt;
@@ -66,6 +67,7 @@ HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r
 // A pair that does not touch has no force and no history (MODEL.md normal step 6); most
 // candidates are already clear, so write only when there is something to drop.
 HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
+    if (v.snapshot) v.snapshot[k] = NormalSnapshot{0, 0, 0};
     if (v.deltaMax[k] != 0) {
         v.deltaMax[k] = 0;
         if (v.xi) v.xi[k].setZero();
@@ -105,6 +107,7 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& 
     LudingForce lf;
     Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, v.dt, h, lf);
     v.deltaMax[k] = h.deltaMax;
+    if (v.snapshot) v.snapshot[k] = NormalSnapshot{lf.fn, g.delta, g.deltaDot};
     f = lf.fn * g.normal;
     if (Fx::friction) {
         if (v.xi) v.xi[k] = h.xi;
@@ -123,7 +126,8 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
     return PairView{c.pairs.data(), p.pos.data(), p.vel.data(), p.angVel.data(),
                     s.cell.enabled ? shift.data() : nullptr, p.radius.data(), p.kc.data(), deltaStar.data(),
                     slope.data(), p.material.data(), p.force.data(), p.torque.data(),
-                    c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(), unitPhys.data(), nMat, s.dt};
+                    c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(),
+                    c.snapshot.empty() ? nullptr : c.snapshot.data(), unitPhys.data(), nMat, s.dt};
 }
 
 // One thread: no cross entries; j's side goes straight to j.

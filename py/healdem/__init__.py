@@ -11,6 +11,7 @@ from ._healdem import (
     Engine,
     ForceResetter,
     HealMat,
+    HealingEngine,
     HealPhys,
     Ig2_Sphere_Sphere_ScGeom,
     Ig2_Wall_Sphere_ScGeom,
@@ -33,7 +34,7 @@ from . import parameters  # noqa: F401
 
 __version__ = "0.1.0"
 __all__ = [
-    "BackgroundDamping", "Branch", "Collider", "Engine", "ForceResetter", "HealMat", "HealPhys",
+    "BackgroundDamping", "Branch", "Collider", "Engine", "ForceResetter", "HealMat", "HealPhys", "HealingEngine",
     "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom", "InteractionLoop", "Ip2_HealMat_HealMat_HealPhys",
     "Law2_ScGeom_HealPhys_Luding", "LawTester", "NewtonIntegrator", "Recorder", "STATE_FORMAT_VERSION", "Scene",
     "Schedule", "ScheduleKind", "UnstableRunError", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",

@@ -5,7 +5,7 @@ doc/parameters.md (``/usr/bin/python3 scripts/doc_parameters.py`` writes that fi
 from . import _healdem
 
 #: The classes with parameters, in the order the docs list them.
-CLASSES = ("HealMat", "Wall", "Schedule", "Collider", "InteractionLoop", "BackgroundDamping", "Recorder")
+CLASSES = ("HealMat", "Wall", "Schedule", "Collider", "InteractionLoop", "BackgroundDamping", "HealingEngine", "Recorder")
 
 COLUMNS = ("name", "type", "default", "unit", "valid", "access", "doc")
 

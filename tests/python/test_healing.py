@@ -140,16 +140,24 @@ def test_healing_is_a_change_of_kc_and_nothing_else():
     assert np.array_equal(healed.force, plain.force)  # the sweep's step: its force came first
     assert np.array_equal(healed.contact_delta_max, plain.contact_delta_max)
     pulls = {id(s): [] for s in (healed, by_hand, plain)}
+    overlaps = []
+
+    def sample(s):
+        pulls[id(s)].append(s.force[0, 0])
+        if s is healed:  # the overlap at which that force was computed, before the step's move
+            overlaps.append(2 * A - (s.pos[1, 0] - s.pos[0, 0]) + RATE * DT)
+        return False
+
     for s in (healed, by_hand, plain):
-        s.run(int(1.2e-4 / RATE / DT), until=lambda s=s: pulls[id(s)].append(s.force[0, 0]) or False, check_every=1)
+        s.run(int(1.2e-4 / RATE / DT), until=lambda s=s: sample(s), check_every=1)
     assert pulls[id(healed)] == pulls[id(by_hand)]
     assert np.array_equal(healed.pos, by_hand.pos) and healed.n_contacts == by_hand.n_contacts == 0
+    assert max(pulls[id(healed)]) > 1.2 * max(pulls[id(plain)])
+    # Never beyond the adhesive limit of the mixed kc, f = k'c δ, and on it at pull-off.
     mixed = 2 * 1.0 * 5.0 / (1.0 + 5.0)
-    assert max(pulls[id(healed)]) > max(pulls[id(plain)])
-    # On the adhesive limit f = k'c δ: the first steps after the sweep attract with the mixed kc
-    # once the unloading branch meets the new limit, never more.
-    deltas = 1e-4 - RATE * DT * np.arange(1, len(pulls[id(healed)]) + 1)
-    assert np.all(np.array(pulls[id(healed)]) <= mixed * np.maximum(deltas, 0) * (1 + 1e-9))
+    limit = mixed * np.maximum(overlaps, 0)
+    assert np.all(np.array(pulls[id(healed)]) <= limit * (1 + 1e-9) + 1e-18)
+    assert np.isclose(pulls[id(healed)], limit, rtol=1e-9).any()
 
 
 def pull_off_force(kc, preemptive_k_sh=None):

@@ -30,12 +30,13 @@ from ._healdem import (
     harmonic_mean,
 )
 from .lawtester import LawTester
-from . import parameters  # noqa: F401
+from . import compression, measure, parameters, results, tablet  # noqa: F401
+from .results import load_results
 
 __version__ = "0.1.0"
 __all__ = [
     "BackgroundDamping", "Branch", "Collider", "Engine", "ForceResetter", "HealMat", "HealPhys", "HealingEngine",
     "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom", "InteractionLoop", "Ip2_HealMat_HealMat_HealPhys",
     "Law2_ScGeom_HealPhys_Luding", "LawTester", "NewtonIntegrator", "Recorder", "STATE_FORMAT_VERSION", "Scene",
-    "Schedule", "ScheduleKind", "UnstableRunError", "Wall", "WallController", "WallMode", "harmonic_mean", "__version__",
+    "Schedule", "ScheduleKind", "UnstableRunError", "Wall", "WallController", "WallMode", "harmonic_mean", "load_results", "__version__",
 ]

@@ -25,7 +25,7 @@ from . import _healdem as hd
 from . import measure
 from .io import atomic_path
 from .results import version, write_results
-from .tablet import load_tablet
+from .tablet import P, load_tablet
 
 HEALING = ("none", "local", "preemptive")
 
@@ -34,16 +34,16 @@ HEALING = ("none", "local", "preemptive")
 class CompressionParams:
     """Every parameter of a compression (units mm, mg, µs)."""
 
-    tau_cos: float = 320.0     # compression period τcos [µs] (the paper's quasi-static case)
-    a_cos: float = 0.04        # amplitude A_cos of each x wall [mm]
-    strain: float = 0.05       # stop at this strain [-]
-    healing: str = "none"      # none | local (HealingEngine) | preemptive (every kc = kSH)
-    alpha: float = 0.9         # detection sensitivity α [-]
-    tau_d: float = 0.004       # detection interval τD [µs] (1/τD = 250)
-    k_sh: float = 5.0          # healed adhesion kSH [mg/µs²]
-    dt: float = 0.0            # time step [µs]; 0: the tablet's
-    record_every: int = 1000   # steps between records
-    fit_fraction: float = 0.4  # the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak
+    tau_cos: float = P(320.0, "compression period τcos [µs] (the paper's quasi-static case)")
+    a_cos: float = P(0.04, "amplitude A_cos of each x wall [mm]")
+    strain: float = P(0.05, "stop at this strain [-]")
+    healing: str = P("none", "none, local (the HealingEngine) or preemptive (every kc = kSH)")
+    alpha: float = P(0.9, "detection sensitivity α [-]")
+    tau_d: float = P(0.004, "detection interval τD [µs] (1/τD = 250)")
+    k_sh: float = P(5.0, "healed adhesion kSH [mg/µs²]")
+    dt: float = P(0.0, "time step [µs]; 0: the tablet's")
+    record_every: int = P(1000, "steps between records")
+    fit_fraction: float = P(0.4, "the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak")
 
     def __post_init__(self):
         def need(ok, name, rule):
@@ -162,7 +162,7 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         info = None
     if info is not None and state_path.exists():
         s = hd.Scene.load(str(state_path))
-        rows = pd.read_csv(rows_path).to_dict("records") if rows_path.exists() else []
+        rows = pd.read_csv(rows_path, float_precision="round_trip").to_dict("records") if rows_path.exists() else []
         ref = info["ref"]
     else:
         ref = setup(s, p, tablet_params)

@@ -44,7 +44,7 @@ def write_results(path, params: dict, series, summary: dict, figure=None) -> pat
     tmp.mkdir(parents=True)
     try:
         (tmp / "params.json").write_text(json.dumps(params, indent=2, sort_keys=True) + "\n")
-        series.to_csv(tmp / "series.csv", index=False, float_format="%.10g")
+        series.to_csv(tmp / "series.csv", index=False, float_format="%.17g")
         (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
         if figure is not None:
             figure.savefig(tmp / "stress_strain.png", dpi=120)
@@ -68,4 +68,4 @@ def load_results(path):
             raise ValueError(f"{path} is not a results folder: it has no {name}")
     summary = json.loads((path / "summary.json").read_text())
     summary["params"] = json.loads((path / "params.json").read_text())
-    return pd.read_csv(path / "series.csv"), summary
+    return pd.read_csv(path / "series.csv", float_precision="round_trip"), summary

@@ -37,45 +37,50 @@ from .io import atomic_path
 CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoints)
 
 
+def P(default, doc):
+    """A parameter with its doc (shown by `python3 -m healdem ... --help`)."""
+    return dataclasses.field(default=default, metadata={"doc": doc})
+
+
 @dataclasses.dataclass(frozen=True)
 class TabletParams:
     """Every parameter of the preparation (units mm, mg, µs; pressure 1e9 Pa)."""
 
-    n: int = 1728                  # particles (filled onto the first sites of a ceil(n^(1/3))³ lattice)
-    seed: int = 1                  # of the radii and the initial velocities
-    radius_mean: float = 0.005     # a0 [mm]
-    radius_std: float = 0.00072    # w_a [mm]
-    radius_min: float = 0.003      # the Gaussian's cut-offs [mm]
-    radius_max: float = 0.0075
-    lattice_gap: float = 0.1       # lattice pitch = 2 radius_max (1 + gap): nothing touches
-    velocity_std: float = 0.005    # initial velocity, per component [mm/µs]
-    density: float = 2.0           # ρ [mg/mm³] (Table 1, and below)
-    k1: float = 2.5
-    k2: float = 5.0
-    kt: float = 1.0
-    gamma_n: float = 5e-5
-    gamma_t: float = 1e-5
-    phi_f: float = 0.05
-    gamma_b: float = 2e-4          # background damping [mg/µs]
-    gamma_br: float = 5e-5
-    mu: float = 1.0                # particle friction from step 2 on (0 in step 1)
-    kc_ratio: float = 0.2          # kc/k2 of the particles from step 3 on (0 before)
-    kc_wall_ratio: float = 20.0    # kc_wall/k2 of the x walls from step 2 on
-    mu_wall_x: float = 0.0         # friction of the x walls (the paper says only "adhesive"); others 0
-    p1: float = 0.5                # step 1 pressure
-    ps: float = 10.0               # sintering pressure
-    p0_ratio: float = 1e-5         # p0 = p0_ratio ps
-    t_rise1: float = 0.5           # smooth (cosine) rise of p1 [µs]
-    t_rise2: float = 1.0           # smooth rise from p1 to ps [µs]
-    quiet: float = 1e-22           # kinetic energy per particle that ends steps 1 and 2 [mg mm²/µs²]
-    t_max1: float = 20.0           # the longest step 1 may last [µs]
-    t_max2: float = 20.0           # the longest step 2 may last [µs]
-    t0: float = 12.5               # half period of the pressure release [µs]
-    tr1: float = 200.0             # step 4a lasts until tr1 after the release began [µs]
-    tr2: float = 50.0              # step 4b [µs]
-    tr3: float = 50.0              # step 4c [µs]
-    dt: float = 5e-6               # time step [µs]
-    records: int = 2000            # rows of each stage's time series (at most about)
+    n: int = P(1728, "particles (on the first sites of a ceil(n^(1/3))^3 lattice)")
+    seed: int = P(1, "seed of the radii and the initial velocities")
+    radius_mean: float = P(0.005, "mean radius a0 [mm]")
+    radius_std: float = P(0.00072, "standard deviation of the radii w_a [mm]")
+    radius_min: float = P(0.003, "lower cut-off of the radii [mm]")
+    radius_max: float = P(0.0075, "upper cut-off of the radii [mm]")
+    lattice_gap: float = P(0.1, "lattice pitch = 2 radius_max (1 + gap): nothing touches")
+    velocity_std: float = P(0.005, "initial velocity, per component [mm/µs]")
+    density: float = P(2.0, "particle density ρ [mg/mm³] (Table 1, as the next six)")
+    k1: float = P(2.5, "virgin loading stiffness [mg/µs²]")
+    k2: float = P(5.0, "un/reloading stiffness [mg/µs²]")
+    kt: float = P(1.0, "tangential stiffness [mg/µs²]")
+    gamma_n: float = P(5e-5, "normal viscosity [mg/µs]")
+    gamma_t: float = P(1e-5, "tangential viscosity [mg/µs]")
+    phi_f: float = P(0.05, "plastic overlap φf [-]")
+    gamma_b: float = P(2e-4, "background damping γb [mg/µs]")
+    gamma_br: float = P(5e-5, "rotational background damping γbr [mg/µs]")
+    mu: float = P(1.0, "particle friction from step 2 on (0 in step 1)")
+    kc_ratio: float = P(0.2, "kc/k2 of the particles from step 3 on (0 before)")
+    kc_wall_ratio: float = P(20.0, "kc_wall/k2 of the x walls from step 2 on")
+    mu_wall_x: float = P(0.0, "friction of the x walls (the paper calls them adhesive only); the others have none")
+    p1: float = P(0.5, "step 1 pressure [1e9 Pa]")
+    ps: float = P(10.0, "sintering pressure [1e9 Pa]")
+    p0_ratio: float = P(1e-5, "residual pressure p0 = p0_ratio ps [-]")
+    t_rise1: float = P(0.5, "smooth (cosine) rise of p1 [µs]")
+    t_rise2: float = P(1.0, "smooth rise from p1 to ps [µs]")
+    quiet: float = P(1e-22, "kinetic energy per particle that ends steps 1 and 2 [mg mm²/µs²]")
+    t_max1: float = P(20.0, "the longest step 1 may last [µs]")
+    t_max2: float = P(20.0, "the longest step 2 may last [µs]")
+    t0: float = P(12.5, "half period of the pressure release [µs]")
+    tr1: float = P(200.0, "step 4a lasts until tr1 after the release began [µs]")
+    tr2: float = P(50.0, "step 4b [µs]")
+    tr3: float = P(50.0, "step 4c [µs]")
+    dt: float = P(5e-6, "time step [µs]")
+    records: int = P(2000, "rows of each stage's time series (at most about)")
 
     def __post_init__(self):
         def need(ok, name, rule):

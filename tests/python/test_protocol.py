@@ -1,0 +1,179 @@
+"""The tablet preparation, the compression, their results folders and the command line, at small
+N and with the stages shortened (the paper's durations are minutes of simulated µs)."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import healdem
+from healdem import compression, tablet
+
+SHORT = dict(n=64, seed=3, t_max1=3.0, t_max2=3.0, t0=1.0, tr1=2.0, tr2=0.5, tr3=0.5)
+PKG = os.path.dirname(os.path.dirname(healdem.__file__))
+
+
+@pytest.fixture(scope="module")
+def small_tablet(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tablet")
+    stages = tablet.prepare(out, progress=False, **SHORT)
+    return out, stages
+
+
+def same_state(a, b):
+    return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("pos", "vel", "angvel", "kc", "healed")) and \
+        np.array_equal(a.contact_delta_max, b.contact_delta_max) and \
+        [w.position for w in a.walls] == [w.position for w in b.walls]
+
+
+def test_every_stage_runs_with_the_paper_s_wall_modes_and_ends_at_rest(small_tablet):
+    out, stages = small_tablet
+    assert list(stages["stage"]) == [s.name for s in tablet.STAGES]
+    assert list(stages["ended_by"][2:]) == ["duration"] * 4
+    modes = {}
+    for st in tablet.STAGES:
+        s = healdem.Scene.load(str(out / f"{st.name}.hdem"))
+        modes[st.name] = "".join("F" if w.mode == healdem.WallMode.FIXED else "P" for w in s.walls)
+    # walls x-, x+, y-, y+, z-, z+: fixed (F) or pressure-controlled (P)
+    assert modes == {"1_loose": "PPPPPP", "2_sintering": "FPFPFP", "3_release": "FPFPFP", "4a_relaxation": "FPFPFP",
+                     "4b_symmetric": "PPPPPP", "4c_x_fixed": "FFPPPP"}
+    s, params = tablet.load_tablet(out)
+    assert params["n"] == 64 and s.n == 64
+    assert s.wall("x-").kc == s.wall("x+").kc == 20 * 5.0 and s.wall("y-").kc == 0.0
+    assert np.all(s.kc == 0.2 * 5.0) and np.all(s.material == 1)
+    # Mechanically stable: nearly at rest (Ekin/N was ~1e-11 after the lattice started), and left
+    # alone for 0.5 µs more it holds together: the fixed x walls stay, no particle moves by more
+    # than a hundredth of its radius, the free walls at p0 creep by less than 0.5 % (this short
+    # relaxation leaves them creeping; the paper's 300 µs bring them to rest: doc/validation.md).
+    assert healdem.measure.kinetic_energy(s) / s.n < 1e-15
+    before, pos = healdem.measure.box(s), s.pos.copy()
+    s.log = None
+    s.run(100_000)
+    assert healdem.measure.box(s)[0] == before[0]
+    assert np.allclose(healdem.measure.box(s), before, rtol=5e-3, atol=0)
+    assert np.max(np.linalg.norm(s.pos - pos, axis=1) / s.radius) < 0.01
+    assert stages["volume_fraction"].iloc[1] > stages["volume_fraction"].iloc[0]  # sintering densifies
+    assert np.all(stages[["lx", "ly", "lz"]].to_numpy() > 0)
+    # The stage series hold the Recorder's columns.
+    assert (out / "series_2_sintering.csv").exists() and (out / "stages.csv").exists()
+
+
+def test_a_preparation_killed_mid_stage_resumes_to_the_same_tablet(small_tablet, tmp_path):
+    ref, _ = small_tablet
+    out = tmp_path / "killed"
+    code = (f"import sys; sys.path.insert(0, {PKG!r}); from healdem import tablet; "
+            f"tablet.prepare({str(out)!r}, progress=False, checkpoint_s=0, **{SHORT!r})")
+    p = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        deadline = time.time() + 120
+        while not (out / "checkpoint_3_release.hdem").exists() and time.time() < deadline and p.poll() is None:
+            time.sleep(0.05)
+        assert p.poll() is None, "the preparation ended before it could be killed"
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert not (out / "tablet.hdem").exists()
+    tablet.prepare(out, progress=False, **SHORT)
+    assert same_state(healdem.Scene.load(str(out / "tablet.hdem")), healdem.Scene.load(str(ref / "tablet.hdem")))
+    # Resuming a finished preparation returns its table at once.
+    assert len(tablet.prepare(out, progress=False, **SHORT)) == len(tablet.STAGES)
+    with pytest.raises(ValueError, match="other parameters"):
+        tablet.prepare(out, progress=False, **{**SHORT, "seed": 4})
+
+
+def test_compression_is_positive_and_healing_raises_the_peak(small_tablet, tmp_path):
+    out, _ = small_tablet
+    runs = {}
+    for healing in ("none", "local", "preemptive"):
+        series, summary = compression.compress(out, tmp_path / healing, healing=healing, tau_cos=8.0, strain=0.03,
+                                               progress=False)
+        runs[healing] = (series, summary)
+        assert series["strain"].iloc[-1] >= 0.03 and np.all(np.diff(series["strain"]) > 0)  # compression positive
+        assert series["stress"].max() > 0 and summary["sigma_max_over_sigma0"] > 0
+        assert summary["elastic_slope"] > 0 and summary["elastic_fit_points"] >= 3
+        assert 0 < summary["strain_at_peak"] <= series["strain"].iloc[-1]
+        for key in healdem.results.SUMMARY_KEYS:
+            assert key in summary, key
+    assert runs["none"][1]["healing_events"] == 0 and runs["none"][1]["xi_max"] == 0
+    assert runs["local"][1]["healing_events"] > 0 and 0 < runs["local"][1]["xi_max"] <= 1
+    assert runs["preemptive"][1]["xi_max"] == 1.0 and runs["preemptive"][1]["healed_particles"] == 64
+    # Same tablet, same start: the curves coincide until the first healing.
+    none, local = runs["none"][0], runs["local"][0]
+    first = local.index[local["healing_events"] > 0][0]
+    assert np.array_equal(none["stress"][:first], local["stress"][:first])
+
+
+def test_results_folders_round_trip(small_tablet, tmp_path):
+    out, _ = small_tablet
+    series, summary = compression.compress(out, tmp_path / "run", tau_cos=8.0, strain=0.01, progress=False)
+    back, again = healdem.load_results(tmp_path / "run")
+    assert list(back.columns) == list(series.columns)
+    assert np.array_equal(back.to_numpy(float), series.to_numpy(float))  # to the last bit
+    assert again["sigma_max_over_sigma0"] == summary["sigma_max_over_sigma0"]
+    assert again["params"]["compression"]["tau_cos"] == 8.0 and again["params"]["tablet"]["n"] == 64
+    assert (tmp_path / "run" / "stress_strain.png").stat().st_size > 1000
+    assert not list(tmp_path.glob("run.*"))  # no temporary or partial folder left
+    with pytest.raises(ValueError, match="is not a results folder: it has no series.csv"):
+        healdem.load_results(tmp_path)
+
+
+def test_an_interrupted_compression_resumes_bit_identically(small_tablet, tmp_path):
+    out, _ = small_tablet
+    kw = dict(healing="local", tau_cos=8.0, strain=0.02, tau_d=0.002, progress=False)
+    whole, _ = compression.compress(out, tmp_path / "whole", **kw)
+    code = (f"import sys; sys.path.insert(0, {PKG!r}); from healdem import compression; "
+            f"compression.compress({str(out)!r}, {str(tmp_path / 'cut')!r}, checkpoint_s=0, **{kw!r})")
+    p = subprocess.Popen([sys.executable, "-c", code])
+    try:
+        rows = tmp_path / "cut.partial" / "rows.csv"
+        deadline = time.time() + 120
+        while (not rows.exists() or len(rows.read_text().splitlines()) < 20) and time.time() < deadline \
+                and p.poll() is None:
+            time.sleep(0.02)
+        assert p.poll() is None, "the compression ended before it could be killed"
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+    finally:
+        if p.poll() is None:
+            p.kill()
+    resumed, _ = compression.compress(out, tmp_path / "cut", **kw)
+    assert resumed.drop(columns=[]).equals(whole)
+
+
+def cli(*args):
+    env = {**os.environ, "PYTHONPATH": PKG}
+    return subprocess.run([sys.executable, "-m", "healdem", *args], capture_output=True, text=True, env=env)
+
+
+def test_the_command_line_runs_and_refuses_bad_input_in_one_line(small_tablet, tmp_path):
+    out, _ = small_tablet
+    r = cli("compress", "--tablet", str(out), "--out", str(tmp_path / "r"), "--tau-cos", "8", "--strain", "0.005",
+            "--healing", "preemptive")
+    assert r.returncode == 0, r.stderr
+    assert "sigma_max/sigma0 =" in r.stdout and json.loads((tmp_path / "r" / "summary.json").read_text())
+    for args, message in [
+        (("--tablet", str(tmp_path / "none"), "--out", str(tmp_path / "a")), "does not exist"),
+        (("--tablet", str(tmp_path), "--out", str(tmp_path / "a")), "is not a tablet folder"),
+        (("--tablet", str(out), "--out", str(tmp_path / "a"), "--healing", "sometimes"), "healing = 'sometimes'"),
+        (("--tablet", str(out), "--out", str(tmp_path / "a"), "--tau-cos", "-1"), "tau_cos = -1.0 is invalid"),
+    ]:
+        r = cli("compress", *args)
+        assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    corrupt = tmp_path / "corrupt"
+    corrupt.mkdir()
+    (corrupt / "params.json").write_text((out / "params.json").read_text())
+    data = bytearray((out / "tablet.hdem").read_bytes())
+    data[len(data) // 2] ^= 1
+    (corrupt / "tablet.hdem").write_bytes(bytes(data))
+    r = cli("compress", "--tablet", str(corrupt), "--out", str(tmp_path / "b"))
+    assert r.returncode == 2 and "checksum mismatch" in r.stderr, r.stderr
+    r = cli("prepare", "--out", str(tmp_path / "p"), "--n", "1")
+    assert r.returncode == 2 and "n = 1 is invalid" in r.stderr
+    r = cli("prepare", "--help")
+    assert "--tr1" in r.stdout and "[µs]" in r.stdout and "(default: 200.0)" in r.stdout

@@ -91,7 +91,7 @@ def record(s: hd.Scene, ref: dict) -> dict:
     xm, xp = s.wall("x-"), s.wall("x+")
     lx = xp.load_position - xm.load_position
     sigma = measure.wall_stress(s, "x-", "x+")
-    c_all, _ = measure.coordination(s)
+    c_all, _, _ = measure.coordination(s)
     h = _healing(s)
     fractions = s.healed_fractions()
     return {"t": s.time - s.dt - ref["t0"], "step": s.step, "strain": (ref["L0"] - lx) / ref["L0"], "stress": sigma,

@@ -20,18 +20,20 @@ def contact_counts(scene) -> np.ndarray:
     return np.bincount(touching.ravel(), minlength=scene.n)
 
 
-def coordination(scene) -> tuple[float, float]:
-    """(C, C without rattlers): C = 2 × particle-particle contacts / N, every particle counted
-    (the Recorder's `coordination`); rattlers are particles with fewer than 4 particle contacts
-    (the minimum for a sphere held in 3D without friction), removed with their contacts once."""
+def coordination(scene) -> tuple[float, float, float]:
+    """(C, C without rattlers, C with walls): C = 2 × particle-particle contacts / N, every particle
+    counted (the Recorder's `coordination`); rattlers are particles with fewer than 4 particle
+    contacts (the minimum for a sphere held in 3D without friction), removed with their contacts
+    once; C with walls adds each particle-wall contact once: (2 × pp + wall contacts) / N."""
     counts = contact_counts(scene)
     total = counts.sum() / 2
-    c_all = 2 * total / scene.n if scene.n else 0.0
+    n = max(scene.n, 1)
     touching = scene.contact_pairs[scene.contact_delta_max > 0]
     held = counts >= 4
     kept = touching[held[touching[:, 0]] & held[touching[:, 1]]]
     c_held = 2 * len(kept) / held.sum() if held.any() else 0.0
-    return float(c_all), float(c_held)
+    walls = sum(w.contacts for w in scene.walls)
+    return float(2 * total / n), float(c_held), float((2 * total + walls) / n)
 
 
 def box(scene) -> np.ndarray:
@@ -52,9 +54,10 @@ def wall_stress(scene, *names) -> float:
 def sample(scene) -> dict:
     """Everything a stage or a record reports about the sample, by name."""
     lx, ly, lz = box(scene)
-    c_all, c_held = coordination(scene)
+    c_all, c_held, c_walls = coordination(scene)
     out = {"time": scene.time, "steps": scene.step, "volume_fraction": volume_fraction(scene),
-           "coordination": c_all, "coordination_no_rattlers": c_held, "lx": lx, "ly": ly, "lz": lz,
+           "coordination": c_all, "coordination_no_rattlers": c_held, "coordination_walls": c_walls,
+           "lx": lx, "ly": ly, "lz": lz,
            "kinetic_energy": kinetic_energy(scene), "contacts": scene.n_contacts}
     for name in WALLS:
         if scene.walls:

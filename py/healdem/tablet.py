@@ -197,8 +197,8 @@ STAGES = (
     Stage("4c_x_fixed", "x walls fixed, the other four at p0, for tr3", fix_x, duration=lambda p: p.tr3),
 )
 
-STAGE_COLUMNS = ("stage", "ended_by", "volume_fraction", "coordination", "coordination_no_rattlers", "lx", "ly",
-                 "lz", "kinetic_energy", "time", "steps", "stage_time", "stage_steps", "wall_clock_s",
+STAGE_COLUMNS = ("stage", "ended_by", "volume_fraction", "coordination", "coordination_no_rattlers",
+                 "coordination_walls", "lx", "ly", "lz", "kinetic_energy", "time", "steps", "stage_time", "stage_steps", "wall_clock_s",
                  "ms_per_step")
 
 

@@ -5,7 +5,7 @@ import re
 import pytest
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
-DOCS = ["README.md", "doc/model.md", "doc/engine.md"]
+DOCS = ["README.md", "doc/model.md", "doc/engine.md", "doc/protocol.md"]
 
 
 @pytest.mark.parametrize("doc", DOCS)

@@ -15,6 +15,7 @@ from healdem import compression, tablet
 
 SHORT = dict(n=64, seed=3, t_max1=3.0, t_max2=3.0, t0=1.0, tr1=2.0, tr2=0.5, tr3=0.5)
 PKG = os.path.dirname(os.path.dirname(healdem.__file__))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 @pytest.fixture(scope="module")
@@ -177,3 +178,30 @@ def test_the_command_line_runs_and_refuses_bad_input_in_one_line(small_tablet, t
     assert r.returncode == 2 and "n = 1 is invalid" in r.stderr
     r = cli("prepare", "--help")
     assert "--tr1" in r.stdout and "[µs]" in r.stdout and "(default: 200.0)" in r.stdout
+
+
+def test_the_sweep_example_collects_one_row_per_run(small_tablet, tmp_path):
+    import pandas as pd
+
+    out, _ = small_tablet
+    script = os.path.join(ROOT, "scripts", "sweep.py")
+    env = {**os.environ, "PYTHONPATH": PKG}
+    r = subprocess.run([sys.executable, script, "--out", str(tmp_path), "--tablet", str(out), "--tau-cos", "8",
+                        "--strain", "0.004"], capture_output=True, text=True, env=env)
+    assert r.returncode == 0, r.stderr
+    table = pd.read_csv(tmp_path / "sweep.csv")
+    assert len(table) == 27 and set(table["alpha"]) == {0.5, 0.9, 1.1} and set(table["k_sh"]) == {2.0, 5.0, 50.0}
+    assert (table["sigma_max_over_sigma0"] > 0).all()
+
+
+def test_the_yade_example_compresses_inside_yade(small_tablet, tmp_path):
+    import shutil
+
+    out, _ = small_tablet
+    script = os.path.join(ROOT, "scripts", "yade", "compress_with_healing.py")
+    r = subprocess.run([shutil.which("yade"), "-n", "-x", script, "--tablet", str(out), "--out", str(tmp_path / "y"),
+                        "--tau-cos", "8", "--strain", "0.004"], capture_output=True, text=True, cwd=tmp_path,
+                       env={**os.environ, "PYTHONPATH": PKG}, timeout=300)
+    line = [x for x in r.stdout.splitlines() if x.startswith("HEALDEM_YADE_COMPRESSION")]
+    assert r.returncode == 0 and line, r.stdout + r.stderr
+    assert healdem.load_results(tmp_path / "y")[1]["params"]["compression"]["healing"] == "local"

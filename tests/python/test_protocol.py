@@ -25,6 +25,21 @@ def small_tablet(tmp_path_factory):
     return out, stages
 
 
+def kill_when(code, ready):
+    """Run `code` in a subprocess and kill -9 it once `ready()` holds (it must not end before)."""
+    p = subprocess.Popen([sys.executable, "-c", f"import sys; sys.path.insert(0, {PKG!r}); {code}"])
+    try:
+        deadline = time.time() + 120
+        while not ready() and time.time() < deadline and p.poll() is None:
+            time.sleep(0.02)
+        assert p.poll() is None, "the run ended before it could be killed"
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
 def same_state(a, b):
     return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in ("pos", "vel", "angvel", "kc", "healed")) and \
         np.array_equal(a.contact_delta_max, b.contact_delta_max) and \
@@ -66,19 +81,8 @@ def test_every_stage_runs_with_the_paper_s_wall_modes_and_ends_at_rest(small_tab
 def test_a_preparation_killed_mid_stage_resumes_to_the_same_tablet(small_tablet, tmp_path):
     ref, _ = small_tablet
     out = tmp_path / "killed"
-    code = (f"import sys; sys.path.insert(0, {PKG!r}); from healdem import tablet; "
-            f"tablet.prepare({str(out)!r}, progress=False, checkpoint_s=0, **{SHORT!r})")
-    p = subprocess.Popen([sys.executable, "-c", code])
-    try:
-        deadline = time.time() + 120
-        while not (out / "checkpoint_3_release.hdem").exists() and time.time() < deadline and p.poll() is None:
-            time.sleep(0.05)
-        assert p.poll() is None, "the preparation ended before it could be killed"
-        os.kill(p.pid, signal.SIGKILL)
-        p.wait()
-    finally:
-        if p.poll() is None:
-            p.kill()
+    kill_when(f"from healdem import tablet; tablet.prepare({str(out)!r}, progress=False, checkpoint_s=0, **{SHORT!r})",
+              lambda: (out / "checkpoint_3_release.hdem").exists())
     assert not (out / "tablet.hdem").exists()
     tablet.prepare(out, progress=False, **SHORT)
     assert same_state(healdem.Scene.load(str(out / "tablet.hdem")), healdem.Scene.load(str(ref / "tablet.hdem")))
@@ -128,21 +132,10 @@ def test_an_interrupted_compression_resumes_bit_identically(small_tablet, tmp_pa
     out, _ = small_tablet
     kw = dict(healing="local", tau_cos=8.0, strain=0.02, tau_d=0.002, progress=False)
     whole, _ = compression.compress(out, tmp_path / "whole", **kw)
-    code = (f"import sys; sys.path.insert(0, {PKG!r}); from healdem import compression; "
-            f"compression.compress({str(out)!r}, {str(tmp_path / 'cut')!r}, checkpoint_s=0, **{kw!r})")
-    p = subprocess.Popen([sys.executable, "-c", code])
-    try:
-        rows = tmp_path / "cut.partial" / "rows.csv"
-        deadline = time.time() + 120
-        while (not rows.exists() or len(rows.read_text().splitlines()) < 20) and time.time() < deadline \
-                and p.poll() is None:
-            time.sleep(0.02)
-        assert p.poll() is None, "the compression ended before it could be killed"
-        os.kill(p.pid, signal.SIGKILL)
-        p.wait()
-    finally:
-        if p.poll() is None:
-            p.kill()
+    rows = tmp_path / "cut.partial" / "rows.csv"
+    kill_when(f"from healdem import compression; "
+              f"compression.compress({str(out)!r}, {str(tmp_path / 'cut')!r}, checkpoint_s=0, **{kw!r})",
+              lambda: rows.exists() and len(rows.read_text().splitlines()) >= 20)
     resumed, _ = compression.compress(out, tmp_path / "cut", **kw)
     assert resumed.drop(columns=[]).equals(whole)
 

@@ -338,7 +338,7 @@ def attach(scene, O, steps: int = 100, until=None, record=None, label: str = "he
     _LIVE[label] = live
     to_yade(scene, O)
     O.dt = units.to_si(steps * scene.dt, "time")
-    runner = PyRunner(command=f"__import__('healdem.yade').yade._LIVE[{label!r}]()", iterPeriod=1, label=label)
+    runner = PyRunner(command=f"__import__('healdem.yade').yade._LIVE[{label!r}]()", iterPeriod=1, initRun=True, label=label)
     O.engines = [runner] if replace else list(O.engines) + [runner]
     return live
 

@@ -214,6 +214,8 @@ def _walls_from_yade(scene, O, walls, centre, pos, radius):
     scene.set_box(units.from_si(np.array(lo), "length").tolist(), units.from_si(np.array(hi), "length").tolist())
     for wall in scene.walls:
         b = planes[(wall.axis, wall.side)][1]
+        if _shape(b) == "Box":
+            b.healdem_wall = (wall.axis, wall.side)  # to_yade moves this box with the wall
         wall.mu = math.tan(b.material.frictionAngle) if hasattr(b.material, "frictionAngle") else 0.0
         wall.kc = units.from_si(b.material.kc, "stiffness") if type(b.material).__name__ == "LudingMat" else 0.0
 

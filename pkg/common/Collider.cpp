@@ -13,15 +13,38 @@ namespace healdem {
 namespace {
 // Image shifts are held in 32 bits: a pair may be at most this many cells apart.
 constexpr Real kMaxShift = Real(1 << 30);
+// The spatial order is checked every kOrderEvery steps of the scene and made afresh when more
+// than kDisorder of the neighbours in storage are out of order (doc/performance.md).
+constexpr long kOrderEvery = 1000;
+constexpr double kDisorder = 0.25;
+
+bool isPermutation(const Reorder& order, std::size_t n) {
+    if (order.size() != n) return false;
+    std::vector<char> seen(n, 0);
+    for (std::int32_t u : order) {
+        if (u < 0 || static_cast<std::size_t>(u) >= n || seen[u]) return false;
+        seen[u] = 1;
+    }
+    return true;
+}
 }  // namespace
 
 void Collider::start(Scene& scene) {
+    // The particles are in the user's order here: put them in the spatial order for the run.
     const Particles& p = scene.particles;
-    if (skin == 0) {
-        Real sum = 0;
-        for (Real a : p.radius) sum += a;
-        skin = 0.2 * sum / static_cast<Real>(p.size());
+    aMax_ = *std::max_element(p.radius.begin(), p.radius.end());
+    bool fresh = !isPermutation(order_, p.size());
+    if (!fresh && scene.placedByHand()) {
+        std::vector<Vector3r> x(p.size());
+        for (std::size_t r = 0; r < x.size(); ++r) x[r] = p.pos[order_[r]];
+        fresh = disorder(x, aMax_, scene.cell) > kDisorder;
     }
+    if (fresh) {
+        order_ = spatialOrder(p.pos, aMax_, scene.cell);
+        ++reorders_;
+    }
+    scene.reorder(order_);
+    if (skin == 0) skin = 0.2 * orderFreeSum(p.radius) / static_cast<Real>(p.size());
     requireSkin(skin);
     requireRebuildEvery(rebuildEvery);
     checkCell(scene);
@@ -31,7 +54,7 @@ void Collider::start(Scene& scene) {
     } else {
         buildNear(scene);  // walls may have been set or moved since (and state files do not keep it)
     }
-    lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, 0});
+    lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, scene.step, 0});
     found_.resize(scene.threads);
 }
 
@@ -63,8 +86,20 @@ void Collider::recheck(Scene& scene) {
     checkCell(scene);  // acts from the next build
 }
 
+void Collider::reorder(const std::vector<std::int32_t>& from) { permute(refPos_, from); }
+
+void Collider::renewOrder(Scene& scene) {
+    const Particles& p = scene.particles;
+    if (disorder(p.pos, aMax_, scene.cell) <= kDisorder) return;
+    const Reorder from = spatialOrder(p.pos, aMax_, scene.cell);
+    for (std::size_t r = 0; r < from.size(); ++r) order_[r] = static_cast<std::int32_t>(scene.userIndex(from[r]));
+    scene.reorder(from);
+    ++reorders_;
+}
+
 void Collider::action(Scene& scene) {
     Lane& me = lanes_[scene.rank()];
+    if (++me.step % kOrderEvery == 0 && !scene.serial([&] { renewOrder(scene); })) return;
     ++me.since;
     me.tick ^= 1;
     const Scene::Range r = scene.owned();
@@ -304,6 +339,7 @@ void Collider::save(StateWriter& w) const {
     w.vectors("collider.reference_positions", refPos_);
     w.integer("collider.rebuilds", rebuilds_);
     w.integer("collider.since_build", lanes_.empty() ? sinceBuild_ : lanes_[0].since);
+    w.integers("collider.order", std::vector<std::int64_t>(order_.begin(), order_.end()));
 }
 void Collider::load(StateReader& r) {
     skin = r.real("collider.skin");
@@ -311,6 +347,11 @@ void Collider::load(StateReader& r) {
     refPos_ = r.vectors("collider.reference_positions");
     rebuilds_ = r.integer("collider.rebuilds");
     sinceBuild_ = r.integer("collider.since_build");
+    order_.clear();  // optional (older files): start() makes one; checked there
+    if (r.next("collider.order")) {
+        const std::vector<std::int64_t> order = r.integers("collider.order");
+        order_.assign(order.begin(), order.end());
+    }
     builtSkin_ = skin;  // the skin of the saved list (a skin set after its build acts from the next)
     lanes_.clear();
 }

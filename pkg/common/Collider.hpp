@@ -30,6 +30,7 @@ public:
     void start(Scene& scene) override;
     void action(Scene& scene) override;
     void recheck(Scene& scene) override;  // a skin set inside a run (0: auto again)
+    void reorder(const std::vector<std::int32_t>& from) override;
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
@@ -42,6 +43,7 @@ public:
     }
 
     long rebuilds() const { return rebuilds_; }
+    long reorders() const { return reorders_; }  // times the spatial order was made afresh
     void build(Scene& scene);  // rebuild now (on this thread)
     void checkCell(const Scene& scene) const;  // the periodic cell holds one image per pair
     // Each wall's Verlet list (WallContacts::near): the particles whose centre at the last build
@@ -83,6 +85,17 @@ private:
     Grid grid_;
     std::vector<Found> found_;      // per thread
 
+    // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
+    // index of the particle at each place. Kept across runs and in state files, so that a run in
+    // parts sums in the order of one whole run; made afresh when a run starts with another particle
+    // count or a decayed order placed by hand, and inside a run at every kOrderEvery-th step of
+    // the scene (Collider.cpp) where it has decayed: moments that depend on neither the rebuilds
+    // nor the thread count.
+    Reorder order_;
+    long reorders_ = 0;
+    Real aMax_ = 0;
+    void renewOrder(Scene& scene);
+
     std::vector<Vector3r> refPos_;  // positions at the last build
     Real builtSkin_ = 0;            // the skin of the last build (a new skin acts from the next one)
     std::vector<Real> nearWall_;    // each wall's position when its near list was made [mm]
@@ -94,6 +107,7 @@ private:
     struct alignas(64) Lane {
         Watch seen[2];
         long since;
+        long step;  // the scene's step (Scene::step is updated on thread 0 only)
         int tick;
     };
     std::vector<Lane> lanes_;

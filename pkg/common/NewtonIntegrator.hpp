@@ -22,6 +22,10 @@ public:
             invInertia_[i] = 1 / p.inertia(i);
         }
     }
+    void reorder(const std::vector<std::int32_t>& from) override {
+        permute(invMass_, from);
+        permute(invInertia_, from);
+    }
     bool shared() const override { return true; }
     void action(Scene& scene) override {
         Particles& p = scene.particles;

@@ -39,6 +39,10 @@ struct ContactStore {
     // Replace the pair list by `fresh` (sorted) with its shifts, carrying the history of pairs
     // present in both.
     void merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift);
+    // The particles were renumbered (particle i is now to[i], Scene::reorder): each pair mapped,
+    // turned where needed so that i < j (a turned pair's shift and ξ change sign, exactly, as
+    // r_ji = -r_ij), and the list sorted again.
+    void renumber(const std::vector<std::int32_t>& to);
     std::size_t touching() const;  // pairs with history, i.e. in contact after the last step
 };
 

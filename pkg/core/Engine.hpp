@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 namespace healdem {
 
@@ -26,6 +27,10 @@ public:
     // Called inside a run, in a serial part, after Python ran (Scene::recheck): take up what it
     // may have changed (the effect set, wall constants).
     virtual void recheck(Scene&) {}
+    // The scene's particles were put in another order (Scene::reorder: new r = old from[r]; a run
+    // keeps them in spatial order, doc/engine.md "Spatial order"): an engine that keeps data per
+    // particle across steps or runs puts it in the same order.
+    virtual void reorder(const std::vector<std::int32_t>& /*from*/) {}
     virtual void action(Scene& scene) = 0;
     // Threads: with several, Scene::run keeps one parallel region for the whole run. A shared
     // engine's action is called on every thread and works on the particles that thread owns

@@ -190,19 +190,24 @@ std::uint64_t Scene::nextId() {
 }
 
 bool Scene::findUnstable(std::size_t& i, std::string& what) const {
+    // The lowest user index at fault, whatever order the run keeps.
     const Particles& p = particles;
-    for (i = 0; i < p.size(); ++i)
-        if (!isFinite(p.pos[i])) {
+    const Reorder storageOf = inverse(user_);
+    auto at = [&](std::size_t u) { return storageOf.empty() ? u : static_cast<std::size_t>(storageOf[u]); };
+    for (std::size_t u = 0; u < p.size(); ++u)
+        if (!isFinite(p.pos[i = at(u)])) {
             what = "has a non-finite position";
             return true;
         }
-    for (i = 0; i < p.size(); ++i)
+    for (std::size_t u = 0; u < p.size(); ++u) {
+        i = at(u);
         for (const Wall& w : walls)
             if (!((p.pos[i][w.axis] - w.position) * w.inwardSign() > 0)) {
                 what = "has crossed wall " + w.name() + " (at " + withUnit(w.position, "mm") + ", moving at " +
                        withUnit(w.velocity, "mm/µs") + ")";
                 return true;
             }
+    }
     return false;
 }
 
@@ -216,6 +221,16 @@ void Scene::claimEngines() {
 }
 
 void Scene::start() {
+    try {
+        startRun();
+    } catch (...) {
+        restoreUserOrder();
+        throw;
+    }
+    restoreUserOrder();
+}
+
+void Scene::startRun() {
     messages.clear();
     // A state a run left (not placed by hand) that is not finite or has left the walls became
     // unstable in the last step of that run: the same error as inside a run.
@@ -253,8 +268,7 @@ void Scene::sizeHistory() {
 }
 
 void Scene::setDefaultWallMasses() {
-    Real totalMass = 0;
-    for (Real m : particles.mass) totalMass += m;
+    const Real totalMass = orderFreeSum(particles.mass);  // the same for any particle order
     for (Wall& w : walls)
         if (w.mode == WallMode::Pressure && w.mass == 0) w.mass = defaultWallMass(totalMass, particles.size());
 }
@@ -309,7 +323,7 @@ void Scene::recheck() {
     checkWallMotion();       // a wall given a motion
     checkEngineOrder();      // ... which needs a WallController
     for (const Wall& w : walls) w.validate();
-    for (std::size_t i = 0; i < particles.size(); ++i) requireNonNegativeAt("kc", i, particles.kc[i], "mg/µs²");
+    for (std::size_t i = 0; i < particles.size(); ++i) requireNonNegativeAt("kc", userIndex(i), particles.kc[i], "mg/µs²");
     requireDt(dt);
     if (dt == 0) dt = estimateTimeStep(*this).dtRecommended;
     const Effects now = deriveEffects(*this);
@@ -370,7 +384,7 @@ void Scene::unstable(std::size_t i, const std::string& what) const {
     const Particles& p = particles;
     std::ostringstream s;
     s.precision(6);
-    s << "the run became unstable at step " << step << " (t = " << time << " µs): particle " << i << " " << what
+    s << "the run became unstable at step " << step << " (t = " << time << " µs): particle " << userIndex(i) << " " << what
       << "; its position (" << p.pos[i].transpose() << ") mm, velocity (" << p.vel[i].transpose()
       << ") mm/µs, radius " << p.radius[i] << " mm. ";
     const TimeStepInfo ts = estimateTimeStep(*this);
@@ -390,7 +404,12 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
     if (steps < 0) invalid("steps", steps, ">= 0");
     if (checkEvery < 1) invalid("check_every", checkEvery, ">= 1");
     if (running_) throw std::logic_error("Scene.run called while the scene is running (from its until callback?)");
-    start();
+    try {
+        startRun();
+    } catch (...) {
+        restoreUserOrder();
+        throw;
+    }
     running_ = true;
     struct Done {
         bool& running;
@@ -419,6 +438,7 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
         }
         team_ = 1;
     }
+    restoreUserOrder();
     settled = placement();  // what a run left is no placement of the user's (Scene::placedByHand)
     if (error_) std::rethrow_exception(error_);
     // The last step's state is checked like every other (the collider checks it at the next step).
@@ -444,10 +464,52 @@ void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEv
         }
         if (poll && (s + 1) % checkEvery == 0)
             serial([&] {
+                // Python sees the user's order; the run goes on in its own.
+                restoreUserOrder();
                 halted_ = poll();
+                reorder(parked_);
                 if (!halted_) recheck();  // what Python may have changed, from the next step on
             });
     }
+}
+
+void Scene::reorder(const Reorder& from) {
+    if (from.empty()) return;  // no order of the run's (a scene without a Collider)
+    // The fingerprint of what the engines cached follows the order (a change made before it still shows).
+    const bool unchanged = fingerprint() == fixed_;
+    Particles& p = particles;
+    permute(p.pos, from);
+    permute(p.vel, from);
+    permute(p.angVel, from);
+    permute(p.force, from);
+    permute(p.torque, from);
+    permute(p.radius, from);
+    permute(p.mass, from);
+    permute(p.kc, from);
+    permute(p.healed, from);
+    permute(p.material, from);
+    const Reorder to = inverse(from);
+    for (WallContacts& wc : wallContacts) {
+        permute(wc.deltaMax, from);
+        permute(wc.xi, from);
+        for (std::int32_t& i : wc.near) i = to[i];
+        std::sort(wc.near.begin(), wc.near.end());
+    }
+    contacts.renumber(to);
+    Reorder user(from.size());
+    bool identity = true;
+    for (std::size_t r = 0; r < from.size(); ++r) {
+        user[r] = static_cast<std::int32_t>(userIndex(from[r]));
+        identity = identity && user[r] == static_cast<std::int32_t>(r);
+    }
+    user_ = identity ? Reorder() : std::move(user);
+    for (auto& e : engines) e->reorder(from);
+    if (unchanged) fixed_ = fingerprint();
+}
+
+void Scene::restoreUserOrder() {
+    parked_ = user_;
+    if (!user_.empty()) reorder(inverse(user_));
 }
 
 void Scene::shareEqually(int team) {

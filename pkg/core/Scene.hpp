@@ -14,6 +14,7 @@
 #include "ContactStore.hpp"
 #include "Engine.hpp"
 #include "Particles.hpp"
+#include "SpatialOrder.hpp"
 #include "Wall.hpp"
 
 namespace healdem {
@@ -111,6 +112,15 @@ public:
     std::function<void(const std::string&)> log;  // where messages go (Python: print)
 
     void start();  // validate, derive effects, check dt and the engine list, start engines
+
+    // A run keeps the particles in an order of its own (the Collider's spatial order, doc/engine.md
+    // "Spatial order"); whenever Python can see the scene (between runs, in the until callback)
+    // they are in the user's order. reorder puts particle from[r] at r: every particle array (in
+    // place, so that numpy views stay live), the wall contacts, the contact store and each
+    // engine's per-particle data (Engine::reorder).
+    void reorder(const Reorder& from);
+    // The user's index of the particle at storage index i (the same outside a run).
+    std::size_t userIndex(std::size_t i) const { return user_.empty() ? i : static_cast<std::size_t>(user_[i]); }
     // Inside a run, after Python ran (the until callback), what it may have changed: effects it
     // switched on (a kc raised from 0, a friction coefficient, ...) take effect from the next step
     // (the kernel is never narrowed inside a run); a wall's new mode (its default mass, a motion
@@ -146,9 +156,13 @@ private:
     std::uint64_t fingerprint() const;  // of the per-particle data engines cache at start
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
+    void startRun();         // start() without putting the particles back in the user's order
+    void restoreUserOrder(); // the particles in the user's order, the run's order kept in parked_
     void shareEqually(int team);  // shares of n/team particles each
     std::string lastEffectsLine_;
     std::weak_ptr<Particles> anchor_;
+    Reorder user_;    // per storage index: the user's index (empty: the user's order)
+    Reorder parked_;  // the run's order while the until callback runs
     std::uint64_t fixed_ = 0;  // fingerprint() when the run started
     int team_ = 1;
     bool running_ = false;

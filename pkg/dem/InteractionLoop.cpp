@@ -363,9 +363,12 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
         Vector3r rij;
         if (!pairTouches(v, k, p.pos[pr.i], p.pos[pr.j], rij)) continue;
         const Real distance = rij.norm();
+        // The user's indices (the run keeps its own order), the lower first.
+        const std::size_t ui = scene.userIndex(pr.i), uj = scene.userIndex(pr.j);
+        const std::size_t first = std::min(ui, uj), second = std::max(ui, uj);
         if (!(distance > 0)) {
             std::ostringstream s;
-            s << "particles " << pr.i << " and " << pr.j << " have coincident centres (distance 0): they have no "
+            s << "particles " << first << " and " << second << " have coincident centres (distance 0): they have no "
               << "contact normal and would never interact; place them apart";
             throw std::invalid_argument(s.str());
         }
@@ -376,7 +379,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
         } else if (delta > deltaStar) {
             std::ostringstream s;
             s.precision(6);
-            s << "particles " << pr.i << " and " << pr.j << " overlap by " << delta << " mm > delta* = " << deltaStar << " mm"
+            s << "particles " << first << " and " << second << " overlap by " << delta << " mm > delta* = " << deltaStar << " mm"
               << " without contact history: place them apart (overlap below delta*), or start such overlaps"
               << " as contacts loaded to delta* with InteractionLoop(adopt_overlaps=True)";
             throw std::invalid_argument(s.str());
@@ -393,7 +396,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
             } else if (delta > deltaStar) {
                 std::ostringstream s;
                 s.precision(6);
-                s << "particle " << i << " overlaps wall " << wall.name() << " by " << delta << " mm > delta* = "
+                s << "particle " << scene.userIndex(i) << " overlaps wall " << wall.name() << " by " << delta << " mm > delta* = "
                   << deltaStar << " mm without contact history: move it inside (or use adopt_overlaps=True)";
                 throw std::invalid_argument(s.str());
             }

@@ -56,9 +56,9 @@ TimeStepInfo estimateTimeStep(const Scene& scene) {
             m2 = p.mass[i];
         }
         kcMax = std::max(kcMax, p.kc[i]);
-        totalMass += p.mass[i];
         iOverA2 = std::min(iOverA2, p.inertia(i) / (p.radius[i] * p.radius[i]));
     }
+    totalMass = orderFreeSum(p.mass);  // the same numbers for any particle order
     if (p.size() == 1) m2 = m1;
     const Real m12 = m1 * m2 / (m1 + m2);
     // The constants of the materials the particles use (a material's kc is each particle's

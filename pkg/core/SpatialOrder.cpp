@@ -10,46 +10,38 @@ namespace healdem {
 
 namespace {
 
-// Cells of edge 2 aMax over the periodic cell (positions wrapped into it) or over the particles'
-// bounding box; 21 bits per axis.
+// Cells of edge about 2 aMax over the periodic cell (positions wrapped into it) or over the
+// particles' bounding box, numbered row by row (x fastest): a range of cells is a slab, so the
+// threads' shares meet in few pairs, and the pair loop's neighbours lie within two planes of cells.
 struct Cells {
     bool periodic;
     Vector3r lo, L;
     Real edge;
-    int nc[3];
+    std::uint64_t nc[3];
 
     Cells(const std::vector<Vector3r>& pos, Real aMax, const PeriodicCell& cell)
         : periodic(cell.enabled), lo(Vector3r::Zero()), L(cell.size), edge(2 * aMax) {
+        Vector3r hi = lo;
         if (!periodic && !pos.empty()) {
-            lo = pos[0];
-            for (const Vector3r& x : pos) lo = lo.cwiseMin(x);
+            lo = hi = pos[0];
+            for (const Vector3r& x : pos) {
+                lo = lo.cwiseMin(x);
+                hi = hi.cwiseMax(x);
+            }
         }
-        for (int a = 0; a < 3; ++a)
-            nc[a] = periodic ? std::max(1, static_cast<int>(std::floor(L[a] / edge))) : kMaxCells;
+        for (int a = 0; a < 3; ++a) {
+            const Real n = std::floor((periodic ? L[a] : hi[a] - lo[a]) / edge);
+            nc[a] = static_cast<std::uint64_t>(std::min(std::max(n, Real(1)), Real(kMaxCells)));
+        }
     }
-    std::uint64_t key(const Vector3r& x) const {
-        std::uint64_t k = 0;
-        for (int a = 0; a < 3; ++a) k |= spread(coord(x, a)) << a;
-        return k;
-    }
+    std::uint64_t key(const Vector3r& x) const { return (coord(x, 2) * nc[1] + coord(x, 1)) * nc[0] + coord(x, 0); }
 
 private:
-    static constexpr int kMaxCells = 1 << 21;
+    static constexpr int kMaxCells = 1 << 20;
     std::uint64_t coord(const Vector3r& x, int a) const {
         Real u = x[a] - lo[a];
-        if (periodic) u = (u - L[a] * std::floor(u / L[a])) / L[a] * nc[a];
-        else u /= edge;
-        return static_cast<std::uint64_t>(std::min(std::max(u, Real(0)), Real(nc[a] - 1)));
-    }
-    // The 21 bits of c, two zero bits between each (Morton interleaving).
-    static std::uint64_t spread(std::uint64_t c) {
-        c &= 0x1fffff;
-        c = (c | c << 32) & 0x1f00000000ffffULL;
-        c = (c | c << 16) & 0x1f0000ff0000ffULL;
-        c = (c | c << 8) & 0x100f00f00f00f00fULL;
-        c = (c | c << 4) & 0x10c30c30c30c30c3ULL;
-        c = (c | c << 2) & 0x1249249249249249ULL;
-        return c;
+        u = periodic ? (u - L[a] * std::floor(u / L[a])) / L[a] * static_cast<Real>(nc[a]) : u / edge;
+        return static_cast<std::uint64_t>(std::min(std::max(u, Real(0)), static_cast<Real>(nc[a] - 1)));
     }
 };
 

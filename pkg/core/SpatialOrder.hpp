@@ -1,9 +1,9 @@
-// The order a run keeps its particles in (doc/engine.md "Spatial order"): cells of a particle
-// diameter numbered along a Morton (Z) curve, so that particles near in space are near in memory
-// (the pair loop and the neighbour search stream instead of jumping about) and a contiguous range
-// of particles is a compact region (a thread's share has few pairs with another's). Ties within
-// a cell go by position, never by the user's index: a shuffled input gets the same order, hence
-// the same pair order and the same sums, bit for bit.
+// The order a run keeps its particles in (doc/engine.md "Spatial order"): cells of about a
+// particle diameter, numbered row by row, so that particles near in space are near in memory (the
+// pair loop and the neighbour search stream instead of jumping about) and a contiguous range of
+// particles is a slab of space (a thread's share meets another's in few pairs). Ties within a cell
+// go by position, never by the user's index: a shuffled input gets the same order, hence the same
+// pair order and the same sums, bit for bit.
 #pragma once
 #include <cstdint>
 #include <vector>

@@ -230,7 +230,8 @@ moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps
                 c.rebuildEvery = every;
             },
             "also rebuild every this many steps [steps], >= 0 (0: only when needed)")
-        .def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]");
+        .def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]")
+        .def_property_readonly("reorders", &Collider::reorders, "spatial orders made afresh so far [-]");
     py::class_<BackgroundDamping, Engine, std::shared_ptr<BackgroundDamping>>(m, "BackgroundDamping",
                                                                               "f -= gamma_b v; q -= gamma_br a^2 w")
         .def(py::init([](Real gb, Real gbr) {
@@ -384,6 +385,8 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
                 s.threads = n;
             },
             "OpenMP threads of a run [-], >= 1 (results are bit-identical for any count)")
+        .def_property_readonly("crowded_drops", &Scene::crowdedDrops,
+                               "times a run went on with one thread because the machine was crowded [-]")
         .def_readwrite("force_dt", &Scene::forceDt, "run even above the stability bound of dt (warns)")
         .def_property_readonly("n", [](const Scene& s) { return s.particles.size(); }, "number of particles [-]")
         .def_property_readonly("pos", [](py::object self) { return view3(self, &Particles::pos); },

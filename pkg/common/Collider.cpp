@@ -311,18 +311,20 @@ void Collider::finish(Scene& scene) {
     // The threads' pairs in thread order: their particle ranges ascend, so the list is sorted.
     std::vector<Pair> fresh;
     std::vector<ImageShift> freshShift;
+    // (Only the threads that stepped: the others' lists are from an earlier build, Crowding.hpp.)
+    const auto mine = found_.begin() + scene.team();
     std::size_t total = 0;
-    for (const Found& f : found_) {
-        if (f.drifted >= 0)
-            scene.unstable(static_cast<std::size_t>(f.drifted), "has drifted more than 2^30 periodic cells from a "
+    for (auto f = found_.begin(); f != mine; ++f) {
+        if (f->drifted >= 0)
+            scene.unstable(static_cast<std::size_t>(f->drifted), "has drifted more than 2^30 periodic cells from a "
                                                                   "neighbour (image shifts are 32-bit)");
-        total += f.pairs.size();
+        total += f->pairs.size();
     }
     fresh.reserve(total);
     freshShift.reserve(total);
-    for (const Found& f : found_) {
-        fresh.insert(fresh.end(), f.pairs.begin(), f.pairs.end());
-        freshShift.insert(freshShift.end(), f.shifts.begin(), f.shifts.end());
+    for (auto f = found_.begin(); f != mine; ++f) {
+        fresh.insert(fresh.end(), f->pairs.begin(), f->pairs.end());
+        freshShift.insert(freshShift.end(), f->shifts.begin(), f->shifts.end());
     }
     scene.contacts.merge(std::move(fresh), std::move(freshShift));
     refPos_ = scene.particles.pos;

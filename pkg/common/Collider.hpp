@@ -31,6 +31,9 @@ public:
     void action(Scene& scene) override;
     void recheck(Scene& scene) override;  // a skin set inside a run (0: auto again)
     void reorder(const std::vector<std::int32_t>& from) override;
+    void teamChanged(Scene&) override {
+        for (Lane& l : lanes_) l = lanes_[0];
+    }
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 

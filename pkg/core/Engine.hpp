@@ -31,6 +31,10 @@ public:
     // keeps them in spatial order, doc/engine.md "Spatial order"): an engine that keeps data per
     // particle across steps or runs puts it in the same order.
     virtual void reorder(const std::vector<std::int32_t>& /*from*/) {}
+    // Inside a run, on thread 0 while the others wait: the number of threads that step changed
+    // (Scene: fewer while the machine is crowded). An engine that keeps per-thread counters takes
+    // the others' from thread 0's, which alone stepped meanwhile.
+    virtual void teamChanged(Scene&) {}
     virtual void action(Scene& scene) = 0;
     // Threads: with several, Scene::run keeps one parallel region for the whole run. A shared
     // engine's action is called on every thread and works on the particles that thread owns

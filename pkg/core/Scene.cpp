@@ -427,6 +427,7 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
     } else {
         // One parallel region for the whole run: a fork and join per step would cost a good part
         // of a small scene's step (doc/performance.md).
+        crowding_.startRun(threads);
 #pragma omp parallel num_threads(threads)
         {
 #pragma omp single
@@ -448,7 +449,10 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
 }
 
 void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEvery) {
+    const int me = rank();
+    const bool several = team_ > 1;
     for (long s = 0; s < steps && !halted_; ++s) {
+        if (several && s % Crowding::kWindow == 0 && !regroup(me, s)) return;
         for (auto& e : engines) {
             if (e->shared()) {
                 e->action(*this);
@@ -471,6 +475,30 @@ void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEv
                 if (!halted_) recheck();  // what Python may have changed, from the next step on
             });
     }
+    if (several && me == 0) crowding_.finish();  // a sleeping thread's run is over too
+}
+
+bool Scene::regroup(int me, long& step) {
+    // All threads that step meet: the team changes only here, between two barriers of them all
+    // (or, from one thread, before it wakes the others and meets them).
+    crowding_.stamp(me);
+    const int before = team_;
+    if (before > 1) teamBarrier();
+    if (me == 0) {
+        team_ = crowding_.decide(before, threads);
+        if (team_ != before)
+            for (auto& e : engines) e->teamChanged(*this);
+        if (before == 1 && team_ > 1) crowding_.wake(step);
+    }
+    if (before > 1) teamBarrier();  // the sleepers-to-be read team_ after it
+    if (team_ > 1 && before == 1) {
+        teamBarrier();  // thread 0 meets the threads it woke
+    } else if (me >= team_) {
+        if (!crowding_.park(step)) return false;  // the run ended while it slept
+        crowding_.stamp(me, true);
+        teamBarrier();
+    }
+    return true;
 }
 
 void Scene::reorder(const Reorder& from) {
@@ -527,9 +555,11 @@ Scene::Range Scene::owned() const {
 }
 
 void Scene::barrier() const {
-    if (team_ > 1) {
+    if (team_ > 1) teamBarrier();
+}
+
+void Scene::teamBarrier() const {
 #pragma omp barrier
-    }
 }
 
 bool Scene::serial(const std::function<void()>& fn) {

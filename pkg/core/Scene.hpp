@@ -12,6 +12,7 @@
 #include "../dem/Effects.hpp"
 #include "../dem/HealMat.hpp"
 #include "ContactStore.hpp"
+#include "Crowding.hpp"
 #include "Engine.hpp"
 #include "Particles.hpp"
 #include "SpatialOrder.hpp"
@@ -145,6 +146,8 @@ public:
     // Thread t owns particles [share[t], share[t+1]); set when a run starts (equal shares) and by
     // the InteractionLoop in a serial part (balanced by its work).
     std::vector<std::size_t> share;
+    // Times a run went on with one thread because the machine was crowded (Crowding.hpp).
+    long crowdedDrops() const { return crowding_.drops(); }
 
 private:
     static std::uint64_t nextId();
@@ -157,6 +160,8 @@ private:
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
     void startRun();         // start() without putting the particles back in the user's order
+    bool regroup(int me, long& step);  // every Crowding::kWindow steps: the team of the next ones
+    void teamBarrier() const;          // a barrier of all the run's threads
     void restoreUserOrder(); // the particles in the user's order, the run's order kept in parked_
     void shareEqually(int team);  // shares of n/team particles each
     std::string lastEffectsLine_;
@@ -164,7 +169,8 @@ private:
     Reorder user_;    // per storage index: the user's index (empty: the user's order)
     Reorder parked_;  // the run's order while the until callback runs
     std::uint64_t fixed_ = 0;  // fingerprint() when the run started
-    int team_ = 1;
+    int team_ = 1;  // the threads that step now (all of them, or 1 while the machine is crowded)
+    Crowding crowding_;
     bool running_ = false;
     bool halted_ = false;
     std::exception_ptr error_;

@@ -251,19 +251,23 @@ int Collider::Grid::coord(const Vector3r& x, int a) const {
 void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const {
     // The candidate pairs (i, j > i) of i in [begin, end), sorted by (i, j); it throws nothing (it
     // runs on every thread): a drift beyond the 32-bit shifts is kept for finish() to report.
-    const Particles& p = scene.particles;
+    // The run keeps the particles in spatial order and each cell's list ascends, so the j <= i
+    // of a neighbour cell are skipped without a look at their positions, whole cells at once
+    // where all its particles come before i. Coordinates are held in scalars: a 3-vector built
+    // component by component on the stack would stall on store forwarding at every candidate.
+    const Vector3r* pos = scene.particles.pos.data();
+    const Real* radius = scene.particles.radius.data();
+    const std::int32_t* list = grid_.cellList.data();
     const Grid& g = grid_;
+    const Real invL[3] = {1 / g.L[0], 1 / g.L[1], 1 / g.L[2]};
     out.pairs.clear();
     out.shifts.clear();
     out.drifted = -1;
-    struct Candidate {
-        Pair pair;
-        ImageShift shift;
-    };
-    std::vector<Candidate> mine;
+    std::vector<Candidate>& mine = out.scratch;
     for (std::size_t i = begin; i < end; ++i) {
-        const Vector3r& xi = p.pos[i];
-        const int c[3] = {g.coord(xi, 0), g.coord(xi, 1), g.coord(xi, 2)};
+        const std::int32_t me = static_cast<std::int32_t>(i);
+        const Real x[3] = {pos[i][0], pos[i][1], pos[i][2]};
+        const int c[3] = {g.coord(pos[i], 0), g.coord(pos[i], 1), g.coord(pos[i], 2)};
         mine.clear();
         for (int ox : g.offsets[0]) {
             const int cx = g.periodic ? (c[0] + ox) % g.nc[0] : c[0] + ox;
@@ -275,31 +279,35 @@ void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Fo
                     const int cz = g.periodic ? (c[2] + oz) % g.nc[2] : c[2] + oz;
                     if (cz < 0 || cz >= g.nc[2]) continue;
                     const int cell = (cx * g.nc[1] + cy) * g.nc[2] + cz;
-                    for (std::int32_t k = g.cellStart[cell]; k < g.cellStart[cell + 1]; ++k) {
-                        const std::int32_t j = g.cellList[k];
-                        if (j <= static_cast<std::int32_t>(i)) continue;
-                        Vector3r r = xi - p.pos[j];
-                        Candidate cand{{static_cast<std::int32_t>(i), j}, {{0, 0, 0}}};
+                    std::int32_t k = g.cellStart[cell];
+                    const std::int32_t last = g.cellStart[cell + 1];
+                    if (k == last || list[last - 1] <= me) continue;
+                    while (list[k] <= me) ++k;
+                    for (; k < last; ++k) {
+                        const std::int32_t j = list[k];
+                        Real d[3] = {x[0] - pos[j][0], x[1] - pos[j][1], x[2] - pos[j][2]};
+                        Candidate cand{{me, j}, {{0, 0, 0}}};
                         if (g.periodic) {
                             for (int a = 0; a < 3; ++a) {
-                                // nearbyint: one instruction, where round calls libm (12 % of a
-                                // build); they differ only at exactly half a cell, beyond reach.
-                                const Real s = -std::nearbyint(r[a] / g.L[a]);
-                                if (!(std::abs(s) < kMaxShift)) {
+                                // nearbyint: one instruction, where round calls libm; times 1/L
+                                // instead of over L: either differs only at exactly half a cell,
+                                // beyond reach.
+                                const Real sh = -std::nearbyint(d[a] * invL[a]);
+                                if (!(std::abs(sh) < kMaxShift)) {
                                     if (out.drifted < 0) out.drifted = static_cast<std::int64_t>(i);
                                     continue;
                                 }
-                                cand.shift.s[a] = static_cast<std::int32_t>(s);
-                                r[a] += s * g.L[a];
+                                cand.shift.s[a] = static_cast<std::int32_t>(sh);
+                                d[a] += sh * g.L[a];
                             }
                         }
-                        const Real reach = p.radius[i] + p.radius[j] + skin;
-                        if (r.squaredNorm() < reach * reach) mine.push_back(cand);
+                        const Real reach = radius[i] + radius[j] + skin;
+                        if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) mine.push_back(cand);
                     }
                 }
             }
         }
-        std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair < b.pair; });
+        std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair.j < b.pair.j; });
         for (const Candidate& m : mine) {
             out.pairs.push_back(m.pair);
             out.shifts.push_back(m.shift);

@@ -77,10 +77,15 @@ private:
         int coord(const Vector3r& x, int a) const;
         int cellOf(const Vector3r& x) const { return (coord(x, 0) * nc[1] + coord(x, 1)) * nc[2] + coord(x, 2); }
     };
+    struct Candidate {
+        Pair pair;
+        ImageShift shift;
+    };
     struct Found {
         std::vector<Pair> pairs;
         std::vector<ImageShift> shifts;
-        std::int64_t drifted = -1;  // a particle beyond the 32-bit image shifts, if any
+        std::int64_t drifted = -1;          // a particle beyond the 32-bit image shifts, if any
+        std::vector<Candidate> scratch;     // one particle's candidates (kept: no allocation per build)
     };
     void bin(Scene& scene);
     void search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const;

@@ -5,8 +5,10 @@
 namespace healdem {
 
 void ContactStore::merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift) {
-    std::vector<Real> dm(fresh.size(), 0);
-    std::vector<Vector3r> x(tangential ? fresh.size() : 0, Vector3r::Zero());
+    std::vector<Real>& dm = spareDeltaMax_;
+    std::vector<Vector3r>& x = spareXi_;
+    dm.assign(fresh.size(), 0);
+    x.assign(tangential ? fresh.size() : 0, Vector3r::Zero());
     std::size_t o = 0;
     for (std::size_t n = 0; n < fresh.size() && o < pairs.size(); ++n) {
         while (o < pairs.size() && pairs[o] < fresh[n]) ++o;
@@ -17,45 +19,44 @@ void ContactStore::merge(std::vector<Pair> fresh, std::vector<ImageShift> freshS
     }
     pairs = std::move(fresh);
     shift = std::move(freshShift);
-    deltaMax = std::move(dm);
-    xi = std::move(x);
+    deltaMax.swap(dm);
+    xi.swap(x);
     ++version;
 }
 
 void ContactStore::renumber(const std::vector<std::int32_t>& to) {
     const std::size_t m = pairs.size(), n = to.size();
-    std::vector<Pair> mapped(m);
-    std::vector<std::int32_t> first(n + 1, 0);
+    // A counting sort by the new i (the new j alongside), then each i's few pairs by j.
+    std::vector<Pair>& mapped = sparePairs_;
+    mapped.resize(m);
+    first_.assign(n + 1, 0);
     for (std::size_t k = 0; k < m; ++k) {
         const std::int32_t a = to[pairs[k].i], b = to[pairs[k].j];
         mapped[k] = {std::min(a, b), std::max(a, b)};
-        ++first[mapped[k].i + 1];
+        ++first_[mapped[k].i + 1];
     }
-    // A counting sort by i, then each i's few pairs by j.
-    for (std::size_t i = 0; i < n; ++i) first[i + 1] += first[i];
-    std::vector<std::int32_t> order(m), fill(first.begin(), first.end() - 1);
-    for (std::size_t k = 0; k < m; ++k) order[fill[mapped[k].i]++] = static_cast<std::int32_t>(k);
-    for (std::size_t i = 0; i < n; ++i)
-        std::sort(order.begin() + first[i], order.begin() + first[i + 1],
+    for (std::size_t i = 0; i < n; ++i) first_[i + 1] += first_[i];
+    order_.resize(m);
+    for (std::size_t k = 0; k < m; ++k) order_[first_[mapped[k].i]++] = static_cast<std::int32_t>(k);
+    for (std::size_t i = 0, k = 0; i < n; k = first_[i++])  // first_[i] is now the end of i's pairs
+        std::sort(order_.begin() + k, order_.begin() + first_[i],
                   [&](std::int32_t x, std::int32_t y) { return mapped[x].j < mapped[y].j; });
-    std::vector<ImageShift> s(m);
-    std::vector<Real> dm(m);
-    std::vector<Vector3r> x(tangential ? m : 0);
+    spareShift_.resize(m);
+    spareDeltaMax_.resize(m);
+    spareXi_.resize(tangential ? m : 0);
     for (std::size_t k = 0; k < m; ++k) {
-        const std::int32_t o = order[k];
+        const std::int32_t o = order_[k];
         const bool turned = to[pairs[o].i] > to[pairs[o].j];
-        s[k] = shift[o];
+        spareShift_[k] = shift[o];
         if (turned)
-            for (std::int32_t& c : s[k].s) c = -c;
-        dm[k] = deltaMax[o];
-        if (tangential) x[k] = turned ? Vector3r(-xi[o]) : xi[o];
+            for (std::int32_t& c : spareShift_[k].s) c = -c;
+        spareDeltaMax_[k] = deltaMax[o];
+        if (tangential) spareXi_[k] = turned ? Vector3r(-xi[o]) : xi[o];
     }
-    std::vector<Pair> sorted(m);
-    for (std::size_t k = 0; k < m; ++k) sorted[k] = mapped[order[k]];
-    pairs = std::move(sorted);
-    shift = std::move(s);
-    deltaMax = std::move(dm);
-    xi = std::move(x);
+    for (std::size_t k = 0; k < m; ++k) pairs[k] = mapped[order_[k]];
+    shift.swap(spareShift_);
+    deltaMax.swap(spareDeltaMax_);
+    xi.swap(spareXi_);
     ++version;
 }
 

@@ -44,6 +44,15 @@ struct ContactStore {
     // r_ji = -r_ij), and the list sorted again.
     void renumber(const std::vector<std::int32_t>& to);
     std::size_t touching() const;  // pairs with history, i.e. in contact after the last step
+
+private:
+    // The arrays a merge or renumber fills, swapped in: their memory is reused, not allocated
+    // (and page-faulted) anew at every rebuild and run.
+    std::vector<Pair> sparePairs_;
+    std::vector<ImageShift> spareShift_;
+    std::vector<Real> spareDeltaMax_;
+    std::vector<Vector3r> spareXi_;
+    std::vector<std::int32_t> order_, first_;
 };
 
 }  // namespace healdem

@@ -439,6 +439,7 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
         }
         team_ = 1;
     }
+    running_ = false;
     restoreUserOrder();
     settled = placement();  // what a run left is no placement of the user's (Scene::placedByHand)
     if (error_) std::rethrow_exception(error_);
@@ -503,8 +504,9 @@ bool Scene::regroup(int me, long& step) {
 
 void Scene::reorder(const Reorder& from) {
     if (from.empty()) return;  // no order of the run's (a scene without a Collider)
-    // The fingerprint of what the engines cached follows the order (a change made before it still shows).
-    const bool unchanged = fingerprint() == fixed_;
+    // Inside a run, the fingerprint of what the engines cached follows the order (a change made
+    // before it still shows).
+    const bool unchanged = running_ && fingerprint() == fixed_;
     Particles& p = particles;
     permute(p.pos, from);
     permute(p.vel, from);

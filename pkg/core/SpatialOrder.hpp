@@ -17,11 +17,14 @@ struct PeriodicCell;
 // A particle order: from[r] is the index, in the current storage, of the particle to be put at r.
 using Reorder = std::vector<std::int32_t>;
 
-// v[r] = old v[from[r]], in place (the same buffer: numpy views stay live).
+// v[r] = old v[from[r]], in place (the same buffer: numpy views stay live). The copy of the old
+// values lives on between calls: a run reorders at its start and end and around each callback,
+// and fresh memory of that size costs page faults every time.
 template <class T>
 void permute(std::vector<T>& v, const Reorder& from) {
     if (v.size() != from.size()) return;  // not per particle (e.g. tangential history off)
-    const std::vector<T> old(v);
+    static thread_local std::vector<T> old;
+    old.assign(v.begin(), v.end());
     for (std::size_t r = 0; r < from.size(); ++r) v[r] = old[from[r]];
 }
 

@@ -35,7 +35,10 @@ void Crowding::stamp(int t, bool fresh) {
     Clock& c = clocks_[t];
     if (fresh) c = Clock();
     const double cpu = seconds(CLOCK_THREAD_CPUTIME_ID), wall = seconds(CLOCK_MONOTONIC);
-    if (wall > c.wall && c.wall > 0) c.cpuShare = (cpu - c.cpu) / (wall - c.wall);
+    if (wall > c.wall && c.wall > 0) {
+        c.window = wall - c.wall;
+        c.cpuShare = (cpu - c.cpu) / c.window;
+    }
     c.cpu = cpu;
     c.wall = wall;
 }
@@ -46,14 +49,16 @@ int Crowding::decide(int team, int threads) {
         if (team_ == 1) parkedAt_ = wakes_;
         return team_;
     }
+    const double window = clocks_[0].window;
     if (team == 1) {
+        oneThread_ = window;
         if (--untilProbe_ > 0) return 1;
         probing_ = true;
         return team_ = threads;
     }
     double share = 1;
     for (int t = 0; t < team; ++t) share = std::min(share, clocks_[t].cpuShare);
-    if (share >= kCrowded) {
+    if (share >= kCrowded && !(oneThread_ > 0 && window > oneThread_)) {
         if (probing_) probeEvery_ = kFirstProbe;
         probing_ = false;
         return team_ = team;

@@ -3,8 +3,10 @@
 // others, who burn their cores waiting: two threads on a machine with one free core run several
 // times slower than one. Every kWindow steps each thread compares the CPU time it got with the
 // time that passed; when one got less than kCrowded of it, the run goes on with one thread (the
-// others sleep, using no core) and tries the full team again now and then, less often each time
-// it finds the machine still crowded. The numbers do not depend on it (any team gives the same).
+// others sleep, using no core), or when a window of the full team took longer than the last
+// one on one thread (a competitor of low priority takes little CPU time from a thread but stalls
+// the team at every meeting); it tries the full team again now and then, less often each time it
+// finds the machine still crowded. The numbers do not depend on it (any team gives the same).
 #pragma once
 #include <condition_variable>
 #include <mutex>
@@ -33,9 +35,11 @@ private:
     struct alignas(64) Clock {
         double cpu = 0, wall = 0;    // at the window's start [s]
         double cpuShare = 1;         // of the last window: CPU time over wall time
+        double window = 0;           // the last window's wall time [s]
     };
     std::vector<Clock> clocks_;
     int threads_ = 0, team_ = 0;     // the team the last window chose (kept across runs)
+    double oneThread_ = 0;           // seconds of the last window on one thread (0: none yet)
     bool first_ = true;              // no window measured yet in this run
     bool probing_ = false;           // the full team on trial for one window
     long untilProbe_ = 0, probeEvery_ = 0;  // windows

@@ -6,12 +6,12 @@
 namespace healdem {
 
 namespace {
-// Tuning (doc/performance.md "A busy machine"): a thread that got less CPU time than kCrowded of
-// the wall time of a window was kept off its core; the full team is tried again after
-// kFirstProbe windows on one thread, then twice as long after each trial that still finds the
-// machine crowded, at most kLastProbe.
+// Tuning (doc/performance.md "Tuning constants"): a thread that got less CPU time than kCrowded
+// of a window's wall time was kept off its core; the full team is tried again after kFirstProbe
+// windows on one thread (each trial costs a window at the crowded speed), then twice as long
+// after each trial that still finds the machine crowded, at most kLastProbe.
 constexpr double kCrowded = 0.85;
-constexpr long kFirstProbe = 16, kLastProbe = 1024;
+constexpr long kFirstProbe = 64, kLastProbe = 1024;
 
 double seconds(clockid_t clock) {
     timespec ts;

@@ -208,7 +208,8 @@ Linked cells + Verlet list: Collider(skin=0.0, rebuild_every=0). The list is reb
 particle moved more than skin/2; rebuild_every > 0 forces a rebuild every that many steps.)doc");
     collider.def(py_fields::init<Collider>("Collider"));
     py_fields::bind<Collider>(collider, "Collider");
-    collider.def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]");
+    collider.def_property_readonly("rebuilds", &Collider::rebuilds, "neighbour-list builds so far [-]")
+        .def_property_readonly("reorders", &Collider::reorders, "spatial orders made afresh so far [-]");
     auto damping = py::class_<BackgroundDamping, Engine, std::shared_ptr<BackgroundDamping>>(
         m, "BackgroundDamping", "f -= gamma_b v; q -= gamma_br a^2 w: BackgroundDamping(gamma_b=2e-4, gamma_br=5e-5)");
     damping.def(py_fields::init<BackgroundDamping>("BackgroundDamping"));
@@ -358,6 +359,8 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
                 s.threads = n;
             },
             "OpenMP threads of a run [-], >= 1 (results are bit-identical for any count)")
+        .def_property_readonly("crowded_drops", &Scene::crowdedDrops,
+                               "times a run went on with one thread because the machine was crowded [-]")
         .def_readwrite("force_dt", &Scene::forceDt, "run even above the stability bound of dt (warns)")
         .def_property_readonly("n", [](const Scene& s) { return s.particles.size(); }, "number of particles [-]")
         .def_property_readonly("pos", [](py::object self) { return view3(self, &Particles::pos); },

@@ -13,15 +13,38 @@ namespace healdem {
 namespace {
 // Image shifts are held in 32 bits: a pair may be at most this many cells apart.
 constexpr Real kMaxShift = Real(1 << 30);
+// The spatial order is checked every kOrderEvery steps of the scene and made afresh when more
+// than kDisorder of the neighbours in storage are out of order (doc/performance.md).
+constexpr long kOrderEvery = 1000;
+constexpr double kDisorder = 0.25;
+
+bool isPermutation(const Reorder& order, std::size_t n) {
+    if (order.size() != n) return false;
+    std::vector<char> seen(n, 0);
+    for (std::int32_t u : order) {
+        if (u < 0 || static_cast<std::size_t>(u) >= n || seen[u]) return false;
+        seen[u] = 1;
+    }
+    return true;
+}
 }  // namespace
 
 void Collider::start(Scene& scene) {
+    // The particles are in the user's order here: put them in the spatial order for the run.
     const Particles& p = scene.particles;
-    if (skin == 0) {
-        Real sum = 0;
-        for (Real a : p.radius) sum += a;
-        skin = 0.2 * sum / static_cast<Real>(p.size());
+    aMax_ = *std::max_element(p.radius.begin(), p.radius.end());
+    bool fresh = !isPermutation(order_, p.size());
+    if (!fresh && scene.placedByHand()) {
+        std::vector<Vector3r> x(p.size());
+        for (std::size_t r = 0; r < x.size(); ++r) x[r] = p.pos[order_[r]];
+        fresh = disorder(x, aMax_, scene.cell) > kDisorder;
     }
+    if (fresh) {
+        order_ = spatialOrder(p.pos, aMax_, scene.cell);
+        ++reorders_;
+    }
+    scene.reorder(order_);
+    if (skin == 0) skin = 0.2 * orderFreeSum(p.radius) / static_cast<Real>(p.size());
     validate();
     checkCell(scene);
     if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
@@ -30,7 +53,7 @@ void Collider::start(Scene& scene) {
     } else {
         buildNear(scene);  // walls may have been set or moved since (and state files do not keep it)
     }
-    lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, 0});
+    lanes_.assign(scene.threads, Lane{{Watch(), Watch()}, sinceBuild_, scene.step, 0});
     found_.resize(scene.threads);
 }
 
@@ -62,8 +85,20 @@ void Collider::recheck(Scene& scene) {
     checkCell(scene);  // acts from the next build
 }
 
+void Collider::reorder(const std::vector<std::int32_t>& from) { permute(refPos_, from); }
+
+void Collider::renewOrder(Scene& scene) {
+    const Particles& p = scene.particles;
+    if (disorder(p.pos, aMax_, scene.cell) <= kDisorder) return;
+    const Reorder from = spatialOrder(p.pos, aMax_, scene.cell);
+    for (std::size_t r = 0; r < from.size(); ++r) order_[r] = static_cast<std::int32_t>(scene.userIndex(from[r]));
+    scene.reorder(from);
+    ++reorders_;
+}
+
 void Collider::action(Scene& scene) {
     Lane& me = lanes_[scene.rank()];
+    if (++me.step % kOrderEvery == 0 && !scene.serial([&] { renewOrder(scene); })) return;
     ++me.since;
     me.tick ^= 1;
     const Scene::Range r = scene.owned();
@@ -215,19 +250,23 @@ int Collider::Grid::coord(const Vector3r& x, int a) const {
 void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const {
     // The candidate pairs (i, j > i) of i in [begin, end), sorted by (i, j); it throws nothing (it
     // runs on every thread): a drift beyond the 32-bit shifts is kept for finish() to report.
-    const Particles& p = scene.particles;
+    // The run keeps the particles in spatial order and each cell's list ascends, so the j <= i
+    // of a neighbour cell are skipped without a look at their positions, whole cells at once
+    // where all its particles come before i. Coordinates are held in scalars: a 3-vector built
+    // component by component on the stack would stall on store forwarding at every candidate.
+    const Vector3r* pos = scene.particles.pos.data();
+    const Real* radius = scene.particles.radius.data();
+    const std::int32_t* list = grid_.cellList.data();
     const Grid& g = grid_;
+    const Real invL[3] = {1 / g.L[0], 1 / g.L[1], 1 / g.L[2]};
     out.pairs.clear();
     out.shifts.clear();
     out.drifted = -1;
-    struct Candidate {
-        Pair pair;
-        ImageShift shift;
-    };
-    std::vector<Candidate> mine;
+    std::vector<Candidate>& mine = out.scratch;
     for (std::size_t i = begin; i < end; ++i) {
-        const Vector3r& xi = p.pos[i];
-        const int c[3] = {g.coord(xi, 0), g.coord(xi, 1), g.coord(xi, 2)};
+        const std::int32_t me = static_cast<std::int32_t>(i);
+        const Real x[3] = {pos[i][0], pos[i][1], pos[i][2]};
+        const int c[3] = {g.coord(pos[i], 0), g.coord(pos[i], 1), g.coord(pos[i], 2)};
         mine.clear();
         for (int ox : g.offsets[0]) {
             const int cx = g.periodic ? (c[0] + ox) % g.nc[0] : c[0] + ox;
@@ -239,31 +278,35 @@ void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Fo
                     const int cz = g.periodic ? (c[2] + oz) % g.nc[2] : c[2] + oz;
                     if (cz < 0 || cz >= g.nc[2]) continue;
                     const int cell = (cx * g.nc[1] + cy) * g.nc[2] + cz;
-                    for (std::int32_t k = g.cellStart[cell]; k < g.cellStart[cell + 1]; ++k) {
-                        const std::int32_t j = g.cellList[k];
-                        if (j <= static_cast<std::int32_t>(i)) continue;
-                        Vector3r r = xi - p.pos[j];
-                        Candidate cand{{static_cast<std::int32_t>(i), j}, {{0, 0, 0}}};
+                    std::int32_t k = g.cellStart[cell];
+                    const std::int32_t last = g.cellStart[cell + 1];
+                    if (k == last || list[last - 1] <= me) continue;
+                    while (list[k] <= me) ++k;
+                    for (; k < last; ++k) {
+                        const std::int32_t j = list[k];
+                        Real d[3] = {x[0] - pos[j][0], x[1] - pos[j][1], x[2] - pos[j][2]};
+                        Candidate cand{{me, j}, {{0, 0, 0}}};
                         if (g.periodic) {
                             for (int a = 0; a < 3; ++a) {
-                                // nearbyint: one instruction, where round calls libm (12 % of a
-                                // build); they differ only at exactly half a cell, beyond reach.
-                                const Real s = -std::nearbyint(r[a] / g.L[a]);
-                                if (!(std::abs(s) < kMaxShift)) {
+                                // nearbyint: one instruction, where round calls libm; times 1/L
+                                // instead of over L: either differs only at exactly half a cell,
+                                // beyond reach.
+                                const Real sh = -std::nearbyint(d[a] * invL[a]);
+                                if (!(std::abs(sh) < kMaxShift)) {
                                     if (out.drifted < 0) out.drifted = static_cast<std::int64_t>(i);
                                     continue;
                                 }
-                                cand.shift.s[a] = static_cast<std::int32_t>(s);
-                                r[a] += s * g.L[a];
+                                cand.shift.s[a] = static_cast<std::int32_t>(sh);
+                                d[a] += sh * g.L[a];
                             }
                         }
-                        const Real reach = p.radius[i] + p.radius[j] + skin;
-                        if (r.squaredNorm() < reach * reach) mine.push_back(cand);
+                        const Real reach = radius[i] + radius[j] + skin;
+                        if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) mine.push_back(cand);
                     }
                 }
             }
         }
-        std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair < b.pair; });
+        std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair.j < b.pair.j; });
         for (const Candidate& m : mine) {
             out.pairs.push_back(m.pair);
             out.shifts.push_back(m.shift);
@@ -275,18 +318,20 @@ void Collider::finish(Scene& scene) {
     // The threads' pairs in thread order: their particle ranges ascend, so the list is sorted.
     std::vector<Pair> fresh;
     std::vector<ImageShift> freshShift;
+    // (Only the threads that stepped: the others' lists are from an earlier build, Crowding.hpp.)
+    const auto mine = found_.begin() + scene.team();
     std::size_t total = 0;
-    for (const Found& f : found_) {
-        if (f.drifted >= 0)
-            scene.unstable(static_cast<std::size_t>(f.drifted), "has drifted more than 2^30 periodic cells from a "
+    for (auto f = found_.begin(); f != mine; ++f) {
+        if (f->drifted >= 0)
+            scene.unstable(static_cast<std::size_t>(f->drifted), "has drifted more than 2^30 periodic cells from a "
                                                                   "neighbour (image shifts are 32-bit)");
-        total += f.pairs.size();
+        total += f->pairs.size();
     }
     fresh.reserve(total);
     freshShift.reserve(total);
-    for (const Found& f : found_) {
-        fresh.insert(fresh.end(), f.pairs.begin(), f.pairs.end());
-        freshShift.insert(freshShift.end(), f.shifts.begin(), f.shifts.end());
+    for (auto f = found_.begin(); f != mine; ++f) {
+        fresh.insert(fresh.end(), f->pairs.begin(), f->pairs.end());
+        freshShift.insert(freshShift.end(), f->shifts.begin(), f->shifts.end());
     }
     scene.contacts.merge(std::move(fresh), std::move(freshShift));
     refPos_ = scene.particles.pos;
@@ -302,12 +347,18 @@ void Collider::save(StateWriter& w) const {
     w.vectors("collider.reference_positions", refPos_);
     w.integer("collider.rebuilds", rebuilds_);
     w.integer("collider.since_build", lanes_.empty() ? sinceBuild_ : lanes_[0].since);
+    w.integers("collider.order", std::vector<std::int64_t>(order_.begin(), order_.end()));
 }
 void Collider::load(StateReader& r) {
     loadFields(r, "collider", *this);
     refPos_ = r.vectors("collider.reference_positions");
     rebuilds_ = r.integer("collider.rebuilds");
     sinceBuild_ = r.integer("collider.since_build");
+    order_.clear();  // optional (older files): start() makes one; checked there
+    if (r.next("collider.order")) {
+        const std::vector<std::int64_t> order = r.integers("collider.order");
+        order_.assign(order.begin(), order.end());
+    }
     builtSkin_ = skin;  // the skin of the saved list (a skin set after its build acts from the next)
     lanes_.clear();
 }

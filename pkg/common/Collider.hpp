@@ -35,12 +35,17 @@ public:
     void start(Scene& scene) override;
     void action(Scene& scene) override;
     void recheck(Scene& scene) override;  // a skin set inside a run (0: auto again)
+    void reorder(const std::vector<std::int32_t>& from) override;
+    void teamChanged(Scene&) override {
+        for (Lane& l : lanes_) l = lanes_[0];
+    }
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
     void validate() const { checkFields(*this, "Collider."); }
 
     long rebuilds() const { return rebuilds_; }
+    long reorders() const { return reorders_; }  // times the spatial order was made afresh
     void build(Scene& scene);  // rebuild now (on this thread)
     void checkCell(const Scene& scene) const;  // the periodic cell holds one image per pair
     // Each wall's Verlet list (WallContacts::near): the particles whose centre at the last build
@@ -71,16 +76,32 @@ private:
         int coord(const Vector3r& x, int a) const;
         int cellOf(const Vector3r& x) const { return (coord(x, 0) * nc[1] + coord(x, 1)) * nc[2] + coord(x, 2); }
     };
+    struct Candidate {
+        Pair pair;
+        ImageShift shift;
+    };
     struct Found {
         std::vector<Pair> pairs;
         std::vector<ImageShift> shifts;
-        std::int64_t drifted = -1;  // a particle beyond the 32-bit image shifts, if any
+        std::int64_t drifted = -1;          // a particle beyond the 32-bit image shifts, if any
+        std::vector<Candidate> scratch;     // one particle's candidates (kept: no allocation per build)
     };
     void bin(Scene& scene);
     void search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const;
     void finish(Scene& scene);
     Grid grid_;
     std::vector<Found> found_;      // per thread
+
+    // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
+    // index of the particle at each place. Kept across runs and in state files, so that a run in
+    // parts sums in the order of one whole run; made afresh when a run starts with another particle
+    // count or a decayed order placed by hand, and inside a run at every kOrderEvery-th step of
+    // the scene (Collider.cpp) where it has decayed: moments that depend on neither the rebuilds
+    // nor the thread count.
+    Reorder order_;
+    long reorders_ = 0;
+    Real aMax_ = 0;
+    void renewOrder(Scene& scene);
 
     std::vector<Vector3r> refPos_;  // positions at the last build
     Real builtSkin_ = 0;            // the skin of the last build (a new skin acts from the next one)
@@ -93,6 +114,7 @@ private:
     struct alignas(64) Lane {
         Watch seen[2];
         long since;
+        long step;  // the scene's step (Scene::step is updated on thread 0 only)
         int tick;
     };
     std::vector<Lane> lanes_;

@@ -48,7 +48,20 @@ struct ContactStore {
     // Replace the pair list by `fresh` (sorted) with its shifts, carrying the history of pairs
     // present in both.
     void merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift);
+    // The particles were renumbered (particle i is now to[i], Scene::reorder): each pair mapped,
+    // turned where needed so that i < j (a turned pair's shift and ξ change sign, exactly, as
+    // r_ji = -r_ij), and the list sorted again.
+    void renumber(const std::vector<std::int32_t>& to);
     std::size_t touching() const;  // pairs with history, i.e. in contact after the last step
+
+private:
+    // The arrays a merge or renumber fills, swapped in: their memory is reused, not allocated
+    // (and page-faulted) anew at every rebuild and run.
+    std::vector<Pair> sparePairs_;
+    std::vector<ImageShift> spareShift_;
+    std::vector<Real> spareDeltaMax_;
+    std::vector<Vector3r> spareXi_;
+    std::vector<std::int32_t> order_, first_;
 };
 
 }  // namespace healdem

@@ -32,6 +32,14 @@ public:
     // Called inside a run, in a serial part, after Python ran (Scene::recheck): take up what it
     // may have changed (the effect set, wall constants).
     virtual void recheck(Scene&) {}
+    // The scene's particles were put in another order (Scene::reorder: new r = old from[r]; a run
+    // keeps them in spatial order, doc/engine.md "Spatial order"): an engine that keeps data per
+    // particle across steps or runs puts it in the same order.
+    virtual void reorder(const std::vector<std::int32_t>& /*from*/) {}
+    // Inside a run, on thread 0 while the others wait: the number of threads that step changed
+    // (Scene: fewer while the machine is crowded). An engine that keeps per-thread counters takes
+    // the others' from thread 0's, which alone stepped meanwhile.
+    virtual void teamChanged(Scene&) {}
     virtual void action(Scene& scene) = 0;
     // Threads: with several, Scene::run keeps one parallel region for the whole run. A shared
     // engine's action is called on every thread and works on the particles that thread owns

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "../core/Scene.hpp"
+#include "../core/SpatialOrder.hpp"
 #include "HealMat.hpp"
 
 namespace healdem {
@@ -56,8 +57,8 @@ void contactOscillators(const Scene& scene, std::vector<Oscillator>& b) {
             m2 = p.mass[i];
         }
         kcMax = std::max(kcMax, p.kc[i]);
-        totalMass += p.mass[i];
     }
+    totalMass = orderFreeSum(p.mass);  // the same numbers for any particle order
     if (p.size() == 1) m2 = m1;
     const Real m12 = m1 * m2 / (m1 + m2);
     // The constants of the materials the particles use (a material's kc is each particle's

@@ -20,7 +20,6 @@ import pathlib
 import sys
 import time
 
-import healdem
 from healdem import compression, tablet
 from healdem.io import atomic_path
 
@@ -47,10 +46,9 @@ def main():
         folder = out / f"tablet_{args.n}"
         print(f"tablet: preparing N = {args.n} in {folder} (shortened relaxation: {SMALL})", flush=True)
         tablet.prepare(folder, n=args.n, seed=1, threads=args.threads, **SMALL)
-    summaries = {}
-    for name, kw in CASES.items():
-        _, summaries[name] = compression.compress(folder, out / name, threads=args.threads, tau_cos=args.tau_cos,
-                                                  strain=0.05, **kw)
+    runs = {name: compression.compress(folder, out / name, threads=args.threads, tau_cos=args.tau_cos, strain=0.05,
+                                       **kw) for name, kw in CASES.items()}
+    summaries = {name: summary for name, (_, summary) in runs.items()}
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,8 +57,7 @@ def main():
     fig, ax = plt.subplots(figsize=(5.5, 4))
     base = summaries["none"]["sigma_max_over_sigma0"]
     print(f"\nN = {summaries['none']['n']}, tau_cos = {args.tau_cos:g} µs, to strain 0.05:")
-    for name in CASES:
-        series, s = healdem.load_results(out / name)
+    for name, (series, s) in runs.items():
         gain = s["sigma_max_over_sigma0"] / base - 1
         ax.plot(series["strain"], series["stress_over_sigma0"], label=f"{name}: σmax/σ0 = {s['sigma_max_over_sigma0']:.3g}")
         print(f"  {name:>10}: sigma_max/sigma0 = {s['sigma_max_over_sigma0']:.4g} at strain {s['strain_at_peak']:.4f}"

@@ -24,8 +24,8 @@ import numpy as np
 from . import _healdem as hd
 from . import measure
 from .io import atomic_path
-from .results import version, write_results
-from .tablet import P, load_tablet
+from .results import load_results, version, write_results
+from .tablet import P, load_tablet, need
 
 HEALING = ("none", "local", "preemptive")
 
@@ -46,19 +46,15 @@ class CompressionParams:
     fit_fraction: float = P(0.4, "the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak")
 
     def __post_init__(self):
-        def need(ok, name, rule):
-            if not ok:
-                raise ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be {rule}")
-
-        need(self.healing in HEALING, "healing", " or ".join(HEALING))
+        need(self, self.healing in HEALING, "healing", " or ".join(HEALING))
         for name in ("tau_cos", "a_cos", "strain"):
-            need(math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name, "> 0")
-        need(math.isfinite(self.alpha), "alpha", "a finite number")
-        need(math.isfinite(self.tau_d) and self.tau_d >= 0, "tau_d", ">= 0 µs (0: every step)")
-        need(math.isfinite(self.k_sh) and self.k_sh >= 0, "k_sh", ">= 0 mg/µs²")
-        need(math.isfinite(self.dt) and self.dt >= 0, "dt", ">= 0 µs (0: the tablet's)")
-        need(isinstance(self.record_every, int) and self.record_every >= 1, "record_every", "an integer >= 1")
-        need(0 < self.fit_fraction <= 1, "fit_fraction", "0 < fit_fraction <= 1")
+            need(self, math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name, "> 0")
+        need(self, math.isfinite(self.alpha), "alpha", "a finite number")
+        need(self, math.isfinite(self.tau_d) and self.tau_d >= 0, "tau_d", ">= 0 µs (0: every step)")
+        need(self, math.isfinite(self.k_sh) and self.k_sh >= 0, "k_sh", ">= 0 mg/µs²")
+        need(self, math.isfinite(self.dt) and self.dt >= 0, "dt", ">= 0 µs (0: the tablet's)")
+        need(self, isinstance(self.record_every, int) and self.record_every >= 1, "record_every", "an integer >= 1")
+        need(self, 0 < self.fit_fraction <= 1, "fit_fraction", "0 < fit_fraction <= 1")
 
 
 def _healing(s):
@@ -139,8 +135,6 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
     """Compress the tablet in folder `tablet` into the results folder `out` (resumed from
     `<out>.partial/` if a run was interrupted); returns (series DataFrame, summary dict)."""
     import pandas as pd
-
-    from .results import load_results
 
     p = CompressionParams(**params)
     out = pathlib.Path(out)

@@ -14,10 +14,9 @@ def kinetic_energy(scene) -> float:
                  + 0.5 * np.sum(0.4 * m * a**2 * np.sum(scene.angvel**2, axis=1)))
 
 
-def contact_counts(scene) -> np.ndarray:
-    """Particle-particle contacts of each particle after the last step (walls not counted)."""
-    touching = scene.contact_pairs[scene.contact_delta_max > 0]
-    return np.bincount(touching.ravel(), minlength=scene.n)
+def touching_pairs(scene) -> np.ndarray:
+    """(M, 2) the particle-particle pairs in contact after the last step."""
+    return scene.contact_pairs[scene.contact_delta_max > 0]
 
 
 def coordination(scene) -> tuple[float, float, float]:
@@ -25,15 +24,14 @@ def coordination(scene) -> tuple[float, float, float]:
     counted (the Recorder's `coordination`); rattlers are particles with fewer than 4 particle
     contacts (the minimum for a sphere held in 3D without friction), removed with their contacts
     once; C with walls adds each particle-wall contact once: (2 × pp + wall contacts) / N."""
-    counts = contact_counts(scene)
-    total = counts.sum() / 2
+    touching = touching_pairs(scene)
+    counts = np.bincount(touching.ravel(), minlength=scene.n)
     n = max(scene.n, 1)
-    touching = scene.contact_pairs[scene.contact_delta_max > 0]
     held = counts >= 4
     kept = touching[held[touching[:, 0]] & held[touching[:, 1]]]
     c_held = 2 * len(kept) / held.sum() if held.any() else 0.0
     walls = sum(w.contacts for w in scene.walls)
-    return float(2 * total / n), float(c_held), float((2 * total + walls) / n)
+    return float(2 * len(touching) / n), float(c_held), float((2 * len(touching) + walls) / n)
 
 
 def box(scene) -> np.ndarray:

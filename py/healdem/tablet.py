@@ -42,6 +42,12 @@ def P(default, doc):
     return dataclasses.field(default=default, metadata={"doc": doc})
 
 
+def need(params, ok, name, rule):
+    """A parameter check: a ValueError naming the field, its value and what it must be."""
+    if not ok:
+        raise ValueError(f"{name} = {getattr(params, name)!r} is invalid: must be {rule}")
+
+
 @dataclasses.dataclass(frozen=True)
 class TabletParams:
     """Every parameter of the preparation (units mm, mg, µs; pressure 1e9 Pa)."""
@@ -83,25 +89,21 @@ class TabletParams:
     records: int = P(2000, "rows of each stage's time series (at most about)")
 
     def __post_init__(self):
-        def need(ok, name, rule):
-            if not ok:
-                raise ValueError(f"{name} = {getattr(self, name)!r} is invalid: must be {rule}")
-
-        need(isinstance(self.n, int) and self.n >= 2, "n", "an integer >= 2")
-        need(isinstance(self.seed, int), "seed", "an integer")
-        need(0 < self.radius_min < self.radius_mean < self.radius_max, "radius_mean",
+        need(self, isinstance(self.n, int) and self.n >= 2, "n", "an integer >= 2")
+        need(self, isinstance(self.seed, int), "seed", "an integer")
+        need(self, 0 < self.radius_min < self.radius_mean < self.radius_max, "radius_mean",
              f"between radius_min = {self.radius_min} and radius_max = {self.radius_max} mm")
-        need(self.radius_std >= 0, "radius_std", ">= 0 mm")
-        need(self.lattice_gap > 0, "lattice_gap", "> 0 (the lattice must leave every particle free)")
+        need(self, self.radius_std >= 0, "radius_std", ">= 0 mm")
+        need(self, self.lattice_gap > 0, "lattice_gap", "> 0 (the lattice must leave every particle free)")
         for name in ("velocity_std", "kt", "gamma_n", "gamma_t", "gamma_b", "gamma_br", "mu", "kc_ratio",
                      "kc_wall_ratio", "mu_wall_x", "t_rise1", "t_rise2"):
-            need(math.isfinite(getattr(self, name)) and getattr(self, name) >= 0, name, ">= 0")
+            need(self, math.isfinite(getattr(self, name)) and getattr(self, name) >= 0, name, ">= 0")
         for name in ("density", "k2", "p1", "ps", "quiet", "t_max1", "t_max2", "t0", "dt", "records"):
-            need(math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name, "> 0")
-        need(0 < self.k1 < self.k2, "k1", f"0 < k1 < k2 = {self.k2}")
-        need(0 < self.p0_ratio < 1, "p0_ratio", "0 < p0_ratio < 1")
-        need(self.tr1 >= self.t0, "tr1", f">= t0 = {self.t0} µs (it counts from the start of the release)")
-        need(self.tr2 >= 0 and self.tr3 >= 0, "tr2", ">= 0 µs (and tr3 too)")
+            need(self, math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name, "> 0")
+        need(self, 0 < self.k1 < self.k2, "k1", f"0 < k1 < k2 = {self.k2}")
+        need(self, 0 < self.p0_ratio < 1, "p0_ratio", "0 < p0_ratio < 1")
+        need(self, self.tr1 >= self.t0, "tr1", f">= t0 = {self.t0} µs (it counts from the start of the release)")
+        need(self, self.tr2 >= 0 and self.tr3 >= 0, "tr2", ">= 0 µs (and tr3 too)")
 
     @property
     def p0(self) -> float:
@@ -274,16 +276,17 @@ def _run_stage(s, stage, p, folder, current, progress, checkpoint_s):
 
     def check():
         now = time.monotonic()
+        ekin = measure.kinetic_energy(s) / s.n
         if bar is not None:
             rate = (s.step - clock["steps"]) / max(now - clock["run"], 1e-9)
-            bar.set_postfix_str(f"Ekin/N={measure.kinetic_energy(s) / s.n:.3g}, {rate:.0f} steps/s", refresh=False)
+            bar.set_postfix_str(f"Ekin/N={ekin:.3g}, {rate:.0f} steps/s", refresh=False)
             bar.update(round(s.time - start_time, 6) - bar.n)  # redraws at most every mininterval
         if now - clock["saved"] >= checkpoint_s:
             current["wall_clock_s"] += now - clock["saved"]
             clock["saved"] = now
             s.save(str(folder.checkpoint(stage.name)))
             folder.save_progress()
-        if duration is None and s.time - start_time >= stage.rise(p) and measure.kinetic_energy(s) / s.n < p.quiet:
+        if duration is None and s.time - start_time >= stage.rise(p) and ekin < p.quiet:
             ended[0] = "quiet"
             return True
         return False

@@ -156,7 +156,8 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         info = None
     if info is not None and state_path.exists():
         s = hd.Scene.load(str(state_path))
-        rows = pd.read_csv(rows_path, float_precision="round_trip").to_dict("records") if rows_path.exists() else []
+        rows = [r for r in pd.read_csv(rows_path, float_precision="round_trip").to_dict("records")
+                if r["step"] <= s.step]  # rows of the state's steps (a kill may leave newer ones)
         ref = info["ref"]
     else:
         ref = setup(s, p, tablet_params)
@@ -184,9 +185,11 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         if now - clock["saved"] >= checkpoint_s:
             info["wall_clock_s"] += now - clock["saved"]
             clock["saved"] = now
-            s.save(str(state_path))
+            # The rows first: a kill between the two writes leaves rows beyond the state, which a
+            # resume drops, never a state beyond the rows.
             with atomic_path(rows_path) as tmp:
                 pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")
+            s.save(str(state_path))
             with atomic_path(info_path) as tmp:
                 tmp.write_text(json.dumps(info, indent=2) + "\n")
         return row["strain"] >= p.strain

@@ -136,8 +136,14 @@ def test_an_interrupted_compression_resumes_bit_identically(small_tablet, tmp_pa
     kill_when(f"from healdem import compression; "
               f"compression.compress({str(out)!r}, {str(tmp_path / 'cut')!r}, checkpoint_s=0, **{kw!r})",
               lambda: rows.exists() and len(rows.read_text().splitlines()) >= 20)
+    # The kill may fall between the rows' and the state's writes: rows beyond the state are dropped.
+    import pandas as pd
+
+    kept = pd.read_csv(rows, float_precision="round_trip")
+    beyond = kept.tail(1).assign(step=kept["step"].iloc[-1] + 1000, stress=-1.0)
+    pd.concat([kept, beyond]).to_csv(rows, index=False, float_format="%.17g")
     resumed, _ = compression.compress(out, tmp_path / "cut", **kw)
-    assert resumed.drop(columns=[]).equals(whole)
+    assert resumed.equals(whole)
 
 
 def cli(*args):

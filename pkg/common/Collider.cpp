@@ -11,8 +11,9 @@
 namespace healdem {
 
 namespace {
-// Image shifts are held in 32 bits: a pair may be at most this many cells apart.
-constexpr Real kMaxShift = Real(1 << 30);
+// Image shifts are held in 32 bits: a particle may be at most this many periodic cells from the
+// origin, two particles twice as many apart (Scene validation refuses more at a run's start).
+constexpr Real kMaxImage = Real(1 << 29);
 // The spatial order is checked every kOrderEvery steps of the scene and made afresh when more
 // than kDisorder of the neighbours in storage are out of order (doc/performance.md).
 constexpr long kOrderEvery = 1000;
@@ -199,8 +200,8 @@ void Collider::bin(Scene& scene) {
     Grid& g = grid_;
     g.periodic = scene.cell.enabled;
     g.L = scene.cell.size;
-    const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
-    Real h = 2 * aMax + skin;  // cell edge >= the longest listed distance
+    g.aMax = *std::max_element(p.radius.begin(), p.radius.end());
+    Real h = 2 * g.aMax + skin;  // cell edge >= the longest listed distance
     // Cell grid over the periodic cell, or over the particles' bounding box.
     if (g.periodic) {
         g.lo.setZero();
@@ -216,124 +217,180 @@ void Collider::bin(Scene& scene) {
         // Keep the cell count near N at most (sparse scenes would otherwise waste memory).
         while ((g.extent / h).array().floor().prod() > 8.0 * static_cast<Real>(n) + 27) h *= 1.5;
     }
-    for (int a = 0; a < 3; ++a) g.nc[a] = std::max(1, static_cast<int>(std::floor(g.extent[a] / h)));
+    for (int a = 0; a < 3; ++a) {
+        g.nc[a] = std::max(1, static_cast<int>(std::floor(g.extent[a] / h)));
+        g.edge[a] = g.extent[a] / g.nc[a];
+    }
+    // Cells numbered x fastest, as the spatial order numbers its own (SpatialOrder.cpp): a cell's
+    // neighbours above it in the index then mostly hold particles after its own.
+    const int stride[3] = {1, g.nc[0], g.nc[0] * g.nc[1]};
     const std::size_t nCells = static_cast<std::size_t>(g.nc[0]) * g.nc[1] * g.nc[2];
-    std::vector<std::int32_t> cellOf(n);
+    // A position relative to lo, wrapped into the periodic cell: u - L floor(u / L).
+    const auto wrapped = [&](std::size_t i, int a) {
+        const Real u = p.pos[i][a] - g.lo[a];
+        return g.periodic ? u - g.L[a] * static_cast<Real>(g.image[i][a]) : u;
+    };
+    g.coords.resize(n);
+    g.image.resize(g.periodic ? n : 0);
+    std::vector<std::int32_t>& cellOf = g.cellOf;
+    cellOf.resize(n);
     g.cellStart.assign(nCells + 1, 0);
-    g.cellList.resize(n);
     for (std::size_t i = 0; i < n; ++i) {
-        cellOf[i] = g.cellOf(p.pos[i]);
-        ++g.cellStart[cellOf[i] + 1];
+        std::int32_t c = 0;
+        for (int a = 0; a < 3; ++a) {
+            if (g.periodic) {
+                const Real m = std::floor((p.pos[i][a] - g.lo[a]) / g.L[a]);
+                if (!(std::abs(m) < kMaxImage))
+                    scene.unstable(i, "has drifted more than 2^29 periodic cells from the origin (image shifts are "
+                                      "32-bit)");
+                g.image[i][a] = static_cast<std::int32_t>(m);
+            }
+            g.coords[i][a] = g.coord(wrapped(i, a), a);
+            c += g.coords[i][a] * stride[a];
+        }
+        cellOf[i] = c;
+        ++g.cellStart[c + 1];
     }
     for (std::size_t c = 0; c < nCells; ++c) g.cellStart[c + 1] += g.cellStart[c];
-    std::vector<std::int32_t> fill(g.cellStart.begin(), g.cellStart.end() - 1);
-    for (std::size_t i = 0; i < n; ++i) g.cellList[fill[cellOf[i]]++] = static_cast<std::int32_t>(i);
-    // Neighbour offsets per axis, without duplicates when an axis has fewer than 3 cells.
+    g.next.assign(g.cellStart.begin(), g.cellStart.end() - 1);
+    g.cellList.resize(n);
+    g.slot.resize(n);
+    g.x.resize(n);
+    g.y.resize(n);
+    g.z.resize(n);
+    g.r.resize(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::int32_t k = g.next[cellOf[i]]++;
+        g.cellList[k] = static_cast<std::int32_t>(i);
+        g.slot[i] = k;
+        g.x[k] = wrapped(i, 0);
+        g.y[k] = wrapped(i, 1);
+        g.z[k] = wrapped(i, 2);
+        g.r[k] = p.radius[i];
+    }
+    // Neighbour coordinates per axis: c - 1, c, c + 1, wrapped where periodic.
     for (int a = 0; a < 3; ++a) {
-        g.offsets[a].clear();
-        for (int d = -1; d <= 1; ++d) {
-            if (!g.periodic && g.nc[a] == 1 && d != 0) continue;
-            const int o = g.periodic ? ((d % g.nc[a]) + g.nc[a]) % g.nc[a] : d;
-            if (g.periodic && std::find(g.offsets[a].begin(), g.offsets[a].end(), o) != g.offsets[a].end()) continue;
-            g.offsets[a].push_back(o);
+        g.near[a].clear();
+        g.nearStart[a].assign(1, 0);
+        for (int c = 0; c < g.nc[a]; ++c) {
+            for (int d = -1; d <= 1; ++d) {
+                int o = c + d, wrap = 0;
+                if (g.periodic && o < 0) {
+                    o += g.nc[a];
+                    wrap = -1;
+                } else if (g.periodic && o >= g.nc[a]) {
+                    o -= g.nc[a];
+                    wrap = 1;
+                } else if (o < 0 || o >= g.nc[a]) {
+                    continue;
+                }
+                g.near[a].push_back({o * stride[a], wrap, d, wrap * (g.periodic ? g.L[a] : 0)});
+            }
+            g.nearStart[a].push_back(static_cast<std::int32_t>(g.near[a].size()));
         }
     }
 }
 
-int Collider::Grid::coord(const Vector3r& x, int a) const {
-    Real u = x[a] - lo[a];
-    if (periodic) u -= L[a] * std::floor(u / L[a]);
+int Collider::Grid::coord(Real u, int a) const {
     const int c = static_cast<int>(u / extent[a] * nc[a]);
     return std::min(std::max(c, 0), nc[a] - 1);
 }
 
 void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const {
     // The candidate pairs (i, j > i) of i in [begin, end), sorted by (i, j); it throws nothing (it
-    // runs on every thread): a drift beyond the 32-bit shifts is kept for finish() to report.
-    // The run keeps the particles in spatial order and each cell's list ascends, so the j <= i
-    // of a neighbour cell are skipped without a look at their positions, whole cells at once
-    // where all its particles come before i. Coordinates are held in scalars: a 3-vector built
-    // component by component on the stack would stall on store forwarding at every candidate.
-    const Vector3r* pos = scene.particles.pos.data();
-    const Real* radius = scene.particles.radius.data();
-    const std::int32_t* list = grid_.cellList.data();
+    // runs on every thread). Each neighbour cell is visited with the wrap that puts it next to
+    // i's cell, so a pair's image comes from the cell, not from a rounding per candidate. The run
+    // keeps the particles in spatial order and each cell's list ascends, so the j <= i of a
+    // neighbour cell are skipped without a look at their positions, whole cells at once where
+    // all its particles come before i; the others are read in a row from the slot arrays and
+    // kept without a branch (the test is true for about one candidate in fifteen).
     const Grid& g = grid_;
-    const Real invL[3] = {1 / g.L[0], 1 / g.L[1], 1 / g.L[2]};
+    const std::int32_t* list = g.cellList.data();
+    const Real* xs = g.x.data();
+    const Real* ys = g.y.data();
+    const Real* zs = g.z.data();
+    const Real* rs = g.r.data();
     out.pairs.clear();
     out.shifts.clear();
-    out.drifted = -1;
     std::vector<Candidate>& mine = out.scratch;
     for (std::size_t i = begin; i < end; ++i) {
         const std::int32_t me = static_cast<std::int32_t>(i);
-        const Real x[3] = {pos[i][0], pos[i][1], pos[i][2]};
-        const int c[3] = {g.coord(pos[i], 0), g.coord(pos[i], 1), g.coord(pos[i], 2)};
-        mine.clear();
-        for (int ox : g.offsets[0]) {
-            const int cx = g.periodic ? (c[0] + ox) % g.nc[0] : c[0] + ox;
-            if (cx < 0 || cx >= g.nc[0]) continue;
-            for (int oy : g.offsets[1]) {
-                const int cy = g.periodic ? (c[1] + oy) % g.nc[1] : c[1] + oy;
-                if (cy < 0 || cy >= g.nc[1]) continue;
-                for (int oz : g.offsets[2]) {
-                    const int cz = g.periodic ? (c[2] + oz) % g.nc[2] : c[2] + oz;
-                    if (cz < 0 || cz >= g.nc[2]) continue;
-                    const int cell = (cx * g.nc[1] + cy) * g.nc[2] + cz;
+        const std::int32_t at = g.slot[i];
+        const Real reachI = rs[at] + skin;
+        const std::array<std::int32_t, 3>& c = g.coords[i];
+        // A neighbour cell farther from i than i's longest reach, r_i + a_max + skin, is
+        // skipped: about half of the 27 for the bench packing. (A rounding that shortens a gap
+        // keeps a cell; none that would lengthen it matters: it would drop a pair at exactly its
+        // reach, which comes no nearer than touching before the next rebuild.)
+        const Real reachMax = reachI + g.aMax;
+        const Real farthest2 = reachMax * reachMax;
+        struct Axis {
+            const Grid::Near *begin, *end;
+            Real gap2[3];  // the squared distance to the cell below, at, above
+        };
+        const auto axis = [&](int a, Real u) {
+            const Grid::Near* n = g.near[a].data();
+            const Real below = std::max(Real(0), u - c[a] * g.edge[a]);
+            const Real above = std::max(Real(0), (c[a] + 1) * g.edge[a] - u);
+            return Axis{n + g.nearStart[a][c[a]], n + g.nearStart[a][c[a] + 1], {below * below, 0, above * above}};
+        };
+        const Axis az = axis(2, zs[at]), ay = axis(1, ys[at]), ax = axis(0, xs[at]);
+        std::size_t kept = 0;
+        for (const Grid::Near* ez = az.begin; ez != az.end; ++ez) {
+            const Real gz2 = az.gap2[ez->side + 1];
+            if (gz2 >= farthest2) continue;
+            const Real zi = zs[at] - ez->by;  // i seen from the neighbour's image
+            for (const Grid::Near* ey = ay.begin; ey != ay.end; ++ey) {
+                const Real gy2 = gz2 + ay.gap2[ey->side + 1];
+                if (gy2 >= farthest2) continue;
+                const Real yi = ys[at] - ey->by;
+                for (const Grid::Near* ex = ax.begin; ex != ax.end; ++ex) {
+                    if (gy2 + ax.gap2[ex->side + 1] >= farthest2) continue;
+                    const Real xi = xs[at] - ex->by;
+                    const std::int32_t cell = ez->offset + ey->offset + ex->offset;
                     std::int32_t k = g.cellStart[cell];
                     const std::int32_t last = g.cellStart[cell + 1];
                     if (k == last || list[last - 1] <= me) continue;
                     while (list[k] <= me) ++k;
+                    if (mine.size() < kept + static_cast<std::size_t>(last - k)) mine.resize(2 * (kept + last - k));
                     for (; k < last; ++k) {
-                        const std::int32_t j = list[k];
-                        Real d[3] = {x[0] - pos[j][0], x[1] - pos[j][1], x[2] - pos[j][2]};
-                        Candidate cand{{me, j}, {{0, 0, 0}}};
-                        if (g.periodic) {
-                            for (int a = 0; a < 3; ++a) {
-                                // nearbyint: one instruction, where round calls libm; times 1/L
-                                // instead of over L: either differs only at exactly half a cell,
-                                // beyond reach.
-                                const Real sh = -std::nearbyint(d[a] * invL[a]);
-                                if (!(std::abs(sh) < kMaxShift)) {
-                                    if (out.drifted < 0) out.drifted = static_cast<std::int64_t>(i);
-                                    continue;
-                                }
-                                cand.shift.s[a] = static_cast<std::int32_t>(sh);
-                                d[a] += sh * g.L[a];
-                            }
-                        }
-                        const Real reach = radius[i] + radius[j] + skin;
-                        if (d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach) mine.push_back(cand);
+                        const Real dx = xi - xs[k], dy = yi - ys[k], dz = zi - zs[k];
+                        const Real reach = reachI + rs[k];
+                        mine[kept] = Candidate{k, {ex->wrap, ey->wrap, ez->wrap}};
+                        kept += dx * dx + dy * dy + dz * dz < reach * reach;
                     }
                 }
             }
         }
-        std::sort(mine.begin(), mine.end(), [](const Candidate& a, const Candidate& b) { return a.pair.j < b.pair.j; });
-        for (const Candidate& m : mine) {
-            out.pairs.push_back(m.pair);
-            out.shifts.push_back(m.shift);
+        std::sort(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(kept),
+                  [&](const Candidate& a, const Candidate& b) { return list[a.slot] < list[b.slot]; });
+        for (std::size_t m = 0; m < kept; ++m) {
+            const std::int32_t j = list[mine[m].slot];
+            out.pairs.push_back({me, j});
+            // x_i - x_j + s L is i minus j's neighbouring image: s = image_j - image_i - wrap.
+            ImageShift s{{0, 0, 0}};
+            if (g.periodic)
+                for (int a = 0; a < 3; ++a) s.s[a] = g.image[j][a] - g.image[i][a] - mine[m].wrap[a];
+            out.shifts.push_back(s);
         }
     }
 }
 
 void Collider::finish(Scene& scene) {
     // The threads' pairs in thread order: their particle ranges ascend, so the list is sorted.
-    std::vector<Pair> fresh;
-    std::vector<ImageShift> freshShift;
     // (Only the threads that stepped: the others' lists are from an earlier build, Crowding.hpp.)
     const auto mine = found_.begin() + scene.team();
     std::size_t total = 0;
+    for (auto f = found_.begin(); f != mine; ++f) total += f->pairs.size();
+    fresh_.clear();
+    freshShift_.clear();
+    fresh_.reserve(total);
+    freshShift_.reserve(total);
     for (auto f = found_.begin(); f != mine; ++f) {
-        if (f->drifted >= 0)
-            scene.unstable(static_cast<std::size_t>(f->drifted), "has drifted more than 2^30 periodic cells from a "
-                                                                  "neighbour (image shifts are 32-bit)");
-        total += f->pairs.size();
+        fresh_.insert(fresh_.end(), f->pairs.begin(), f->pairs.end());
+        freshShift_.insert(freshShift_.end(), f->shifts.begin(), f->shifts.end());
     }
-    fresh.reserve(total);
-    freshShift.reserve(total);
-    for (auto f = found_.begin(); f != mine; ++f) {
-        fresh.insert(fresh.end(), f->pairs.begin(), f->pairs.end());
-        freshShift.insert(freshShift.end(), f->shifts.begin(), f->shifts.end());
-    }
-    scene.contacts.merge(std::move(fresh), std::move(freshShift));
+    scene.contacts.merge(fresh_, freshShift_);
     refPos_ = scene.particles.pos;
     builtSkin_ = skin;
     buildNear(scene);

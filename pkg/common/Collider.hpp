@@ -12,6 +12,7 @@
 // velocities reach the positions within the step they arise (leapfrog), so they are caught at
 // the next step.
 #pragma once
+#include <array>
 #include <vector>
 
 #include "../core/Engine.hpp"
@@ -69,28 +70,46 @@ private:
     // particles, every thread its own), finish (the list assembled and merged, one thread).
     struct Grid {
         bool periodic = false;
-        Vector3r L, lo, extent;
+        Vector3r L, lo, extent, edge;  // edge: of a cell
+        Real aMax = 0;
         int nc[3] = {1, 1, 1};
         std::vector<std::int32_t> cellStart, cellList;
-        std::vector<int> offsets[3];
-        int coord(const Vector3r& x, int a) const;
-        int cellOf(const Vector3r& x) const { return (coord(x, 0) * nc[1] + coord(x, 1)) * nc[2] + coord(x, 2); }
+        std::vector<std::int32_t> cellOf, next;  // the binning's scratch (kept: no allocation per build)
+        // Per slot of cellList: the particle's position relative to lo, wrapped into the periodic
+        // cell, and its radius, so that a cell's candidates are read in a row. Per particle: its
+        // slot, its cell coordinates and its periodic image (position = wrapped + image L).
+        std::vector<Real> x, y, z, r;
+        std::vector<std::int32_t> slot;
+        std::vector<std::array<std::int32_t, 3>> coords, image;
+        // Per axis and cell coordinate c, its neighbours (near[a][nearStart[a][c] ..
+        // nearStart[a][c + 1])): the neighbour's coordinate times the axis' stride in the cell
+        // index, and the wrap (-1, 0, 1) that takes it next to c. One entry per image: an axis of
+        // one or two periodic cells lists a cell twice, with its two wraps.
+        struct Near {
+            std::int32_t offset, wrap, side;  // side: -1, 0, 1 (below, at, above c)
+            Real by;                           // wrap L [mm]
+        };
+        std::vector<Near> near[3];
+        std::vector<std::int32_t> nearStart[3];
+        int coord(Real u, int a) const;
     };
+    // A candidate kept: its slot and the wraps of its cell (the pair's image shift follows).
     struct Candidate {
-        Pair pair;
-        ImageShift shift;
+        std::int32_t slot;
+        std::int32_t wrap[3];
     };
     struct Found {
         std::vector<Pair> pairs;
         std::vector<ImageShift> shifts;
-        std::int64_t drifted = -1;          // a particle beyond the 32-bit image shifts, if any
-        std::vector<Candidate> scratch;     // one particle's candidates (kept: no allocation per build)
+        std::vector<Candidate> scratch;  // one particle's candidates (kept: no allocation per build)
     };
     void bin(Scene& scene);
     void search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const;
     void finish(Scene& scene);
     Grid grid_;
     std::vector<Found> found_;      // per thread
+    std::vector<Pair> fresh_;       // the assembled list (then the old one: its memory is reused)
+    std::vector<ImageShift> freshShift_;
 
     // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
     // index of the particle at each place. Kept across runs and in state files, so that a run in

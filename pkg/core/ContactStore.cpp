@@ -4,7 +4,7 @@
 
 namespace healdem {
 
-void ContactStore::merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift) {
+void ContactStore::merge(std::vector<Pair>& fresh, std::vector<ImageShift>& freshShift) {
     std::vector<Real>& dm = spareDeltaMax_;
     std::vector<Vector3r>& x = spareXi_;
     dm.assign(fresh.size(), 0);
@@ -17,8 +17,8 @@ void ContactStore::merge(std::vector<Pair> fresh, std::vector<ImageShift> freshS
             if (tangential) x[n] = xi[o];
         }
     }
-    pairs = std::move(fresh);
-    shift = std::move(freshShift);
+    pairs.swap(fresh);
+    shift.swap(freshShift);
     deltaMax.swap(dm);
     xi.swap(x);
     if (!snapshot.empty()) snapshot.assign(pairs.size(), NormalSnapshot{0, 0, 0});  // asked for: keep it sized

@@ -46,8 +46,9 @@ struct ContactStore {
         xi.assign(on ? pairs.size() : 0, Vector3r::Zero());
     }
     // Replace the pair list by `fresh` (sorted) with its shifts, carrying the history of pairs
-    // present in both.
-    void merge(std::vector<Pair> fresh, std::vector<ImageShift> freshShift);
+    // present in both. The old list is swapped into the arguments: a caller that keeps them
+    // reuses their memory at the next rebuild.
+    void merge(std::vector<Pair>& fresh, std::vector<ImageShift>& freshShift);
     // The particles were renumbered (particle i is now to[i], Scene::reorder): each pair mapped,
     // turned where needed so that i < j (a turned pair's shift and ξ change sign, exactly, as
     // r_ji = -r_ij), and the list sorted again.

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__AVX2__)
+#include <immintrin.h>
+#endif
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 
@@ -14,6 +18,36 @@ namespace {
 // Image shifts are held in 32 bits: a particle may be at most this many periodic cells from the
 // origin, two particles twice as many apart (Scene validation refuses more at a run's start).
 constexpr Real kMaxImage = Real(1 << 29);
+// The pair search reads a cell's slots in chunks of this many (Collider::search).
+constexpr int kChunk = 8;
+
+// Bit u set: slot u of the chunk at x, y, z, r is within reach of (xi, yi, zi), |d|² < (ri +
+// skin + r)², summed as (dx² + dy²) + dz² on either path (the same list with and without AVX2).
+unsigned chunkHits(const Real* x, const Real* y, const Real* z, const Real* r, Real xi, Real yi, Real zi,
+                   Real reachI) {
+    unsigned hit = 0;
+#if defined(__AVX2__)
+    const __m256d px = _mm256_set1_pd(xi), py = _mm256_set1_pd(yi), pz = _mm256_set1_pd(zi);
+    const __m256d pr = _mm256_set1_pd(reachI);
+    for (int u = 0; u < kChunk; u += 4) {
+        const __m256d dx = _mm256_sub_pd(px, _mm256_loadu_pd(x + u));
+        const __m256d dy = _mm256_sub_pd(py, _mm256_loadu_pd(y + u));
+        const __m256d dz = _mm256_sub_pd(pz, _mm256_loadu_pd(z + u));
+        const __m256d d2 =
+            _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(dx, dx), _mm256_mul_pd(dy, dy)), _mm256_mul_pd(dz, dz));
+        const __m256d reach = _mm256_add_pd(pr, _mm256_loadu_pd(r + u));
+        hit |= static_cast<unsigned>(_mm256_movemask_pd(_mm256_cmp_pd(d2, _mm256_mul_pd(reach, reach), _CMP_LT_OQ)))
+               << u;
+    }
+#else
+    for (int u = 0; u < kChunk; ++u) {
+        const Real dx = xi - x[u], dy = yi - y[u], dz = zi - z[u];
+        const Real reach = reachI + r[u];
+        hit |= static_cast<unsigned>(dx * dx + dy * dy + dz * dz < reach * reach) << u;
+    }
+#endif
+    return hit;
+}
 // The spatial order is checked every kOrderEvery steps of the scene and made afresh when more
 // than kDisorder of the neighbours in storage are out of order (doc/performance.md).
 constexpr long kOrderEvery = 1000;
@@ -121,10 +155,11 @@ void Collider::action(Scene& scene) {
         return;
     }
     if (stale || (rebuildEvery > 0 && me.since >= rebuildEvery)) {
-        // In parallel: the cells on one thread, each thread the pairs of its particles, the
-        // list assembled on one thread (in particle order, whatever the thread count).
+        // In parallel: the cells on one thread, each thread the pairs found from a share of the
+        // cells' slots (its particle range's bounds), the list sorted on one thread (the same
+        // list whatever the thread count).
         if (!scene.serial([&] { bin(scene); })) return;
-        search(scene, r.begin, r.end, found_[scene.rank()]);
+        search(r.begin, r.end, found_[scene.rank()]);
         scene.serial([&] { finish(scene); });
         return;
     }
@@ -188,7 +223,7 @@ bool Collider::needsRebuild(const Scene& scene) const {
 void Collider::build(Scene& scene) {
     bin(scene);
     found_.resize(1);
-    search(scene, 0, scene.particles.size(), found_[0]);
+    search(0, scene.particles.size(), found_[0]);
     finish(scene);
 }
 
@@ -221,32 +256,43 @@ void Collider::bin(Scene& scene) {
         g.nc[a] = std::max(1, static_cast<int>(std::floor(g.extent[a] / h)));
         g.edge[a] = g.extent[a] / g.nc[a];
     }
-    // Cells numbered x fastest, as the spatial order numbers its own (SpatialOrder.cpp): a cell's
-    // neighbours above it in the index then mostly hold particles after its own.
+    // Cells numbered x fastest, as the spatial order numbers its own (SpatialOrder.cpp): the slots
+    // then come in about the particles' order, and a thread's share of them (its particle range's
+    // bounds) holds about its own particles.
     const int stride[3] = {1, g.nc[0], g.nc[0] * g.nc[1]};
     const std::size_t nCells = static_cast<std::size_t>(g.nc[0]) * g.nc[1] * g.nc[2];
-    // A position relative to lo, wrapped into the periodic cell: u - L floor(u / L).
-    const auto wrapped = [&](std::size_t i, int a) {
-        const Real u = p.pos[i][a] - g.lo[a];
-        return g.periodic ? u - g.L[a] * static_cast<Real>(g.image[i][a]) : u;
-    };
-    g.coords.resize(n);
-    g.image.resize(g.periodic ? n : 0);
+    // Each particle's periodic image m = floor(u / L) of its position u relative to lo, its
+    // position wrapped into the periodic cell, u - m L, and its cell; then the same per slot.
+    std::vector<std::array<std::int32_t, 3>>& image = g.imageOf;
+    std::vector<std::array<std::int32_t, 3>>& coords = g.coordsOf;
+    std::vector<Vector3r>& wrapped = g.wrappedOf;
     std::vector<std::int32_t>& cellOf = g.cellOf;
+    image.resize(n);
+    coords.resize(n);
+    wrapped.resize(n);
     cellOf.resize(n);
+    Real invL[3], perCell[3];  // (multiplications, not divisions, per particle)
+    for (int a = 0; a < 3; ++a) {
+        invL[a] = g.periodic ? 1 / g.L[a] : 0;
+        perCell[a] = g.nc[a] / g.extent[a];
+    }
     g.cellStart.assign(nCells + 1, 0);
     for (std::size_t i = 0; i < n; ++i) {
         std::int32_t c = 0;
         for (int a = 0; a < 3; ++a) {
+            Real u = p.pos[i][a] - g.lo[a];
+            image[i][a] = 0;
             if (g.periodic) {
-                const Real m = std::floor((p.pos[i][a] - g.lo[a]) / g.L[a]);
+                const Real m = std::floor(u * invL[a]);
                 if (!(std::abs(m) < kMaxImage))
                     scene.unstable(i, "has drifted more than 2^29 periodic cells from the origin (image shifts are "
                                       "32-bit)");
-                g.image[i][a] = static_cast<std::int32_t>(m);
+                image[i][a] = static_cast<std::int32_t>(m);
+                u -= g.L[a] * m;
             }
-            g.coords[i][a] = g.coord(wrapped(i, a), a);
-            c += g.coords[i][a] * stride[a];
+            wrapped[i][a] = u;
+            coords[i][a] = std::min(std::max(static_cast<int>(u * perCell[a]), 0), g.nc[a] - 1);
+            c += coords[i][a] * stride[a];
         }
         cellOf[i] = c;
         ++g.cellStart[c + 1];
@@ -254,18 +300,22 @@ void Collider::bin(Scene& scene) {
     for (std::size_t c = 0; c < nCells; ++c) g.cellStart[c + 1] += g.cellStart[c];
     g.next.assign(g.cellStart.begin(), g.cellStart.end() - 1);
     g.cellList.resize(n);
-    g.slot.resize(n);
-    g.x.resize(n);
-    g.y.resize(n);
-    g.z.resize(n);
-    g.r.resize(n);
+    g.coords.resize(n);
+    g.image.resize(n);
+    // Padded by kChunk slots far away, which search() reads past a cell's end and never keeps.
+    const Real far = std::numeric_limits<Real>::infinity();
+    g.x.assign(n + kChunk, far);
+    g.y.assign(n + kChunk, far);
+    g.z.assign(n + kChunk, far);
+    g.r.assign(n + kChunk, 0);
     for (std::size_t i = 0; i < n; ++i) {
         const std::int32_t k = g.next[cellOf[i]]++;
         g.cellList[k] = static_cast<std::int32_t>(i);
-        g.slot[i] = k;
-        g.x[k] = wrapped(i, 0);
-        g.y[k] = wrapped(i, 1);
-        g.z[k] = wrapped(i, 2);
+        g.coords[k] = coords[i];
+        g.image[k] = image[i];
+        g.x[k] = wrapped[i][0];
+        g.y[k] = wrapped[i][1];
+        g.z[k] = wrapped[i][2];
         g.r[k] = p.radius[i];
     }
     // Neighbour coordinates per axis: c - 1, c, c + 1, wrapped where periodic.
@@ -291,19 +341,18 @@ void Collider::bin(Scene& scene) {
     }
 }
 
-int Collider::Grid::coord(Real u, int a) const {
-    const int c = static_cast<int>(u / extent[a] * nc[a]);
-    return std::min(std::max(c, 0), nc[a] - 1);
-}
-
-void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const {
-    // The candidate pairs (i, j > i) of i in [begin, end), sorted by (i, j); it throws nothing (it
-    // runs on every thread). Each neighbour cell is visited with the wrap that puts it next to
-    // i's cell, so a pair's image comes from the cell, not from a rounding per candidate. The run
-    // keeps the particles in spatial order and each cell's list ascends, so the j <= i of a
-    // neighbour cell are skipped without a look at their positions, whole cells at once where
-    // all its particles come before i; the others are read in a row from the slot arrays and
-    // kept without a branch (the test is true for about one candidate in fifteen).
+void Collider::search(std::size_t begin, std::size_t end, Found& out) const {
+    // The candidate pairs of the slots [begin, end) of cellList (a thread's share, in cell
+    // order), unsorted, i < j; it throws nothing (it runs on every thread). Each pair is found
+    // once, from the particle whose neighbour holds the other in the forward half of the 3³
+    // stencil (its own cell: the slots after it), and its image comes from the wrap that puts
+    // that cell next to its own, not from a rounding per candidate. A cell farther than the
+    // particle's longest reach, r_i + a_max + skin, is skipped: about half of them for the bench
+    // packing. (A rounding that shortens a gap keeps a cell; one that lengthened it would drop a
+    // pair at exactly its reach, which comes no nearer than touching before the next rebuild.)
+    // The cells visited are collected first and their slots read in chunks of kChunk, the
+    // candidates kept without a branch: few mispredicted branches per particle, where a loop
+    // over a cell's few particles and a test per cell cost one each.
     const Grid& g = grid_;
     const std::int32_t* list = g.cellList.data();
     const Real* xs = g.x.data();
@@ -313,83 +362,95 @@ void Collider::search(const Scene& scene, std::size_t begin, std::size_t end, Fo
     out.pairs.clear();
     out.shifts.clear();
     std::vector<Candidate>& mine = out.scratch;
-    for (std::size_t i = begin; i < end; ++i) {
-        const std::int32_t me = static_cast<std::int32_t>(i);
-        const std::int32_t at = g.slot[i];
-        const Real reachI = rs[at] + skin;
-        const std::array<std::int32_t, 3>& c = g.coords[i];
-        // A neighbour cell farther from i than i's longest reach, r_i + a_max + skin, is
-        // skipped: about half of the 27 for the bench packing. (A rounding that shortens a gap
-        // keeps a cell; none that would lengthen it matters: it would drop a pair at exactly its
-        // reach, which comes no nearer than touching before the next rebuild.)
+    struct Visit {
+        std::int32_t first, last;
+        Real by[3];
+        std::int32_t wrap[3];
+    };
+    struct Axis {
+        const Grid::Near *begin, *end;
+        Real gap2[3];  // the squared distance to the cell below, at, above
+    };
+    for (std::size_t at = begin; at < end; ++at) {
+        const std::int32_t s = static_cast<std::int32_t>(at);
+        const std::array<std::int32_t, 3>& c = g.coords[at];
+        const Real reachI = rs[s] + skin;
         const Real reachMax = reachI + g.aMax;
         const Real farthest2 = reachMax * reachMax;
-        struct Axis {
-            const Grid::Near *begin, *end;
-            Real gap2[3];  // the squared distance to the cell below, at, above
-        };
         const auto axis = [&](int a, Real u) {
             const Grid::Near* n = g.near[a].data();
             const Real below = std::max(Real(0), u - c[a] * g.edge[a]);
             const Real above = std::max(Real(0), (c[a] + 1) * g.edge[a] - u);
             return Axis{n + g.nearStart[a][c[a]], n + g.nearStart[a][c[a] + 1], {below * below, 0, above * above}};
         };
-        const Axis az = axis(2, zs[at]), ay = axis(1, ys[at]), ax = axis(0, xs[at]);
-        std::size_t kept = 0;
-        for (const Grid::Near* ez = az.begin; ez != az.end; ++ez) {
-            const Real gz2 = az.gap2[ez->side + 1];
-            if (gz2 >= farthest2) continue;
-            const Real zi = zs[at] - ez->by;  // i seen from the neighbour's image
-            for (const Grid::Near* ey = ay.begin; ey != ay.end; ++ey) {
-                const Real gy2 = gz2 + ay.gap2[ey->side + 1];
-                if (gy2 >= farthest2) continue;
-                const Real yi = ys[at] - ey->by;
+        const Axis az = axis(2, zs[s]), ay = axis(1, ys[s]), ax = axis(0, xs[s]);
+        Visit visits[14];
+        int nv = 0;
+        for (const Grid::Near* ez = az.begin; ez != az.end; ++ez)
+            for (const Grid::Near* ey = ay.begin; ey != ay.end; ++ey)
                 for (const Grid::Near* ex = ax.begin; ex != ax.end; ++ex) {
-                    if (gy2 + ax.gap2[ex->side + 1] >= farthest2) continue;
-                    const Real xi = xs[at] - ex->by;
+                    const int side = 9 * ez->side + 3 * ey->side + ex->side;  // > 0: forward (z, y, x)
+                    if (side < 0) continue;
                     const std::int32_t cell = ez->offset + ey->offset + ex->offset;
-                    std::int32_t k = g.cellStart[cell];
-                    const std::int32_t last = g.cellStart[cell + 1];
-                    if (k == last || list[last - 1] <= me) continue;
-                    while (list[k] <= me) ++k;
-                    if (mine.size() < kept + static_cast<std::size_t>(last - k)) mine.resize(2 * (kept + last - k));
-                    for (; k < last; ++k) {
-                        const Real dx = xi - xs[k], dy = yi - ys[k], dz = zi - zs[k];
-                        const Real reach = reachI + rs[k];
-                        mine[kept] = Candidate{k, {ex->wrap, ey->wrap, ez->wrap}};
-                        kept += dx * dx + dy * dy + dz * dz < reach * reach;
-                    }
+                    const Real gap2 = az.gap2[ez->side + 1] + ay.gap2[ey->side + 1] + ax.gap2[ex->side + 1];
+                    visits[nv] = {side == 0 ? s + 1 : g.cellStart[cell], g.cellStart[cell + 1],
+                                  {ex->by, ey->by, ez->by}, {ex->wrap, ey->wrap, ez->wrap}};
+                    nv += gap2 < farthest2;
                 }
+        std::size_t kept = 0;
+        for (int v = 0; v < nv; ++v) {
+            const Visit& cv = visits[v];
+            const Real xi = xs[s] - cv.by[0], yi = ys[s] - cv.by[1], zi = zs[s] - cv.by[2];  // i seen from the image
+            if (mine.size() < kept + static_cast<std::size_t>(cv.last - cv.first) + kChunk)
+                mine.resize(2 * (kept + (cv.last - cv.first) + kChunk));
+            for (std::int32_t k = cv.first; k < cv.last; k += kChunk) {
+                unsigned hit = chunkHits(xs + k, ys + k, zs + k, rs + k, xi, yi, zi, reachI);
+                if (cv.last - k < kChunk) hit &= (1u << (cv.last - k)) - 1;
+                for (; hit; hit &= hit - 1) mine[kept++] = Candidate{k + __builtin_ctz(hit), v};
             }
         }
-        std::sort(mine.begin(), mine.begin() + static_cast<std::ptrdiff_t>(kept),
-                  [&](const Candidate& a, const Candidate& b) { return list[a.slot] < list[b.slot]; });
+        const std::int32_t i = list[s];
         for (std::size_t m = 0; m < kept; ++m) {
-            const std::int32_t j = list[mine[m].slot];
-            out.pairs.push_back({me, j});
-            // x_i - x_j + s L is i minus j's neighbouring image: s = image_j - image_i - wrap.
-            ImageShift s{{0, 0, 0}};
+            const std::int32_t q = mine[m].slot, j = list[q];
+            // x_i - x_j + s L is i minus j's neighbouring image: s = image_j - image_i - wrap,
+            // negated for the pair turned to i < j.
+            ImageShift sh{{0, 0, 0}};
             if (g.periodic)
-                for (int a = 0; a < 3; ++a) s.s[a] = g.image[j][a] - g.image[i][a] - mine[m].wrap[a];
-            out.shifts.push_back(s);
+                for (int a = 0; a < 3; ++a) sh.s[a] = g.image[q][a] - g.image[s][a] - visits[mine[m].visit].wrap[a];
+            if (j < i)
+                for (std::int32_t& x : sh.s) x = -x;
+            out.pairs.push_back({std::min(i, j), std::max(i, j)});
+            out.shifts.push_back(sh);
         }
     }
 }
 
 void Collider::finish(Scene& scene) {
-    // The threads' pairs in thread order: their particle ranges ascend, so the list is sorted.
+    // The threads' pairs sorted by (i, j): counted by i, placed, and each i's few sorted by j.
     // (Only the threads that stepped: the others' lists are from an earlier build, Crowding.hpp.)
     const auto mine = found_.begin() + scene.team();
+    std::vector<std::int32_t>& first = grid_.next;  // the binning's scratch, free again
+    first.assign(scene.particles.size() + 1, 0);
     std::size_t total = 0;
-    for (auto f = found_.begin(); f != mine; ++f) total += f->pairs.size();
-    fresh_.clear();
-    freshShift_.clear();
-    fresh_.reserve(total);
-    freshShift_.reserve(total);
     for (auto f = found_.begin(); f != mine; ++f) {
-        fresh_.insert(fresh_.end(), f->pairs.begin(), f->pairs.end());
-        freshShift_.insert(freshShift_.end(), f->shifts.begin(), f->shifts.end());
+        total += f->pairs.size();
+        for (const Pair& p : f->pairs) ++first[p.i + 1];
     }
+    for (std::size_t i = 1; i < first.size(); ++i) first[i] += first[i - 1];
+    fresh_.resize(total);
+    freshShift_.resize(total);
+    for (auto f = found_.begin(); f != mine; ++f)
+        for (std::size_t k = 0; k < f->pairs.size(); ++k) {
+            const std::int32_t to = first[f->pairs[k].i]++;
+            fresh_[to] = f->pairs[k];
+            freshShift_[to] = f->shifts[k];
+        }
+    for (std::size_t i = 0, k0 = 0; i + 1 < first.size(); k0 = first[i++])  // first[i]: now the end of i's
+        for (std::size_t k = k0 + 1; k < static_cast<std::size_t>(first[i]); ++k)
+            for (std::size_t m = k; m > k0 && fresh_[m].j < fresh_[m - 1].j; --m) {
+                std::swap(fresh_[m], fresh_[m - 1]);
+                std::swap(freshShift_[m], freshShift_[m - 1]);
+            }
     scene.contacts.merge(fresh_, freshShift_);
     refPos_ = scene.particles.pos;
     builtSkin_ = skin;

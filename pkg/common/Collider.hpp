@@ -66,21 +66,23 @@ private:
     bool needsRebuild(const Scene& scene) const;
     [[noreturn]] void reportUnstable(const Scene& scene) const;
 
-    // A build in three parts: bin (the cells, one thread), search (the pairs of a range of
-    // particles, every thread its own), finish (the list assembled and merged, one thread).
+    // A build in three parts: bin (the cells, one thread), search (the pairs found from a range
+    // of cellList's slots, every thread its own), finish (the list sorted and merged, one thread).
     struct Grid {
         bool periodic = false;
         Vector3r L, lo, extent, edge;  // edge: of a cell
         Real aMax = 0;
         int nc[3] = {1, 1, 1};
         std::vector<std::int32_t> cellStart, cellList;
-        std::vector<std::int32_t> cellOf, next;  // the binning's scratch (kept: no allocation per build)
         // Per slot of cellList: the particle's position relative to lo, wrapped into the periodic
-        // cell, and its radius, so that a cell's candidates are read in a row. Per particle: its
-        // slot, its cell coordinates and its periodic image (position = wrapped + image L).
+        // cell, its radius (these padded, Collider.cpp), its cell coordinates and its periodic
+        // image (position = lo + wrapped + image L), so that a cell's candidates are read in a row.
         std::vector<Real> x, y, z, r;
-        std::vector<std::int32_t> slot;
         std::vector<std::array<std::int32_t, 3>> coords, image;
+        // The binning's scratch, per particle (kept: no allocation per build).
+        std::vector<std::int32_t> cellOf, next;
+        std::vector<std::array<std::int32_t, 3>> coordsOf, imageOf;
+        std::vector<Vector3r> wrappedOf;
         // Per axis and cell coordinate c, its neighbours (near[a][nearStart[a][c] ..
         // nearStart[a][c + 1])): the neighbour's coordinate times the axis' stride in the cell
         // index, and the wrap (-1, 0, 1) that takes it next to c. One entry per image: an axis of
@@ -91,12 +93,10 @@ private:
         };
         std::vector<Near> near[3];
         std::vector<std::int32_t> nearStart[3];
-        int coord(Real u, int a) const;
     };
-    // A candidate kept: its slot and the wraps of its cell (the pair's image shift follows).
+    // A candidate kept: its slot and the visit (neighbour cell and wrap) it was found in.
     struct Candidate {
-        std::int32_t slot;
-        std::int32_t wrap[3];
+        std::int32_t slot, visit;
     };
     struct Found {
         std::vector<Pair> pairs;
@@ -104,7 +104,7 @@ private:
         std::vector<Candidate> scratch;  // one particle's candidates (kept: no allocation per build)
     };
     void bin(Scene& scene);
-    void search(const Scene& scene, std::size_t begin, std::size_t end, Found& out) const;
+    void search(std::size_t begin, std::size_t end, Found& out) const;
     void finish(Scene& scene);
     Grid grid_;
     std::vector<Found> found_;      // per thread

@@ -193,6 +193,28 @@ def test_the_sweep_example_collects_one_row_per_run(small_tablet, tmp_path):
     assert (table["sigma_max_over_sigma0"] > 0).all()
 
 
+def test_the_fig8_script_runs_its_cases_in_parts_and_tables_them_beside_the_paper(small_tablet, tmp_path):
+    import pandas as pd
+
+    out, _ = small_tablet
+    script = os.path.join(ROOT, "scripts", "fig8.py")
+    env = {**os.environ, "PYTHONPATH": PKG}
+    run = lambda *a: subprocess.run([sys.executable, script, "--out", str(tmp_path), "--tablet", str(out),
+                                     "--tau-cos", "8", "--strain", "0.004", *a], capture_output=True, text=True,
+                                    env=env)
+    for cases in ("none,fast", "slow,preemptive"):
+        r = run("--cases", cases)
+        assert r.returncode == 0, r.stderr
+    assert run("--cases", "fast,nonsense").returncode == 2
+    r = run("--figure-only")
+    assert r.returncode == 0, r.stderr
+    table = pd.read_csv(tmp_path / "fig8.csv").set_index("case")
+    assert list(table.index) == ["none", "slow", "fast", "preemptive"]
+    assert table.loc["none", "gain_over_none"] == 0 and table.loc["preemptive", "paper_gain"] == 1.5
+    assert table.loc["none", "healing_events"] == 0 and table.loc["fast", "detections"] > 0
+    assert (tmp_path / "fig8.png").stat().st_size > 0
+
+
 def test_the_yade_example_compresses_inside_yade(small_tablet, tmp_path):
     import shutil
 

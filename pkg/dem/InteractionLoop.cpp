@@ -104,7 +104,7 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& 
     if (Fx::friction) {
         if (v.xi) v.xi[k] = h.xi;
         f += lf.ft;
-        const Vector3r nxft = g.normal.cross(lf.ft);
+        const Vector3r nxft = cross(g.normal, lf.ft);
         ti = -g.armI * nxft;  // q_i = -a'_i n × f_t
         tj = -g.armJ * nxft;  // q_j = -a'_j n × f_t
     }
@@ -366,7 +366,7 @@ void InteractionLoop::wallForces(Scene& s) {
             p.force[i] += lf.fn * g.normal;
             if (Fx::friction) {
                 p.force[i] += lf.ft;
-                p.torque[i] -= g.armI * g.normal.cross(lf.ft);
+                p.torque[i] -= g.armI * cross(g.normal, lf.ft);
             }
             load = lf.fn;
         }

@@ -201,7 +201,7 @@ LawRecord LawTester::collide(const Vector3r& vRel, const Vector3r& omegaI, const
         const LudingForce f = step(rec, g);
         touched = touched || touching_;
         const Vector3r force = f.fn * g.normal + f.ft;
-        const Vector3r nxft = g.normal.cross(f.ft);
+        const Vector3r nxft = cross(g.normal, f.ft);
         leapfrogTranslate(xI_, vI_, force, 1 / massI_, dt_);
         leapfrogRotate(wI_, -g.armI * nxft, 1 / inertiaI_, dt_);  // q_i = -a'_i n × f_t
         if (wall_) {

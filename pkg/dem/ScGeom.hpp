@@ -40,7 +40,7 @@ struct Ig2_Sphere_Sphere_ScGeom {
         g.armJ = aj - g.delta / 2;
         if (velocity) {
             Vector3r vij = vi - vj;
-            if (spin) vij += g.normal.cross(g.armI * wi + g.armJ * wj);  // a'_i n×ω_i + a'_j n×ω_j
+            if (spin) vij += cross(g.normal, g.armI * wi + g.armJ * wj);  // a'_i n×ω_i + a'_j n×ω_j
             setRelativeVelocity(g, vij);
         }
         return true;
@@ -58,7 +58,7 @@ struct Ig2_Wall_Sphere_ScGeom {
         g.armJ = 0;
         if (velocity) {
             Vector3r vij = vi;
-            if (spin) vij += g.armI * g.normal.cross(wi);
+            if (spin) vij += g.armI * cross(g.normal, wi);
             vij[w.axis] -= w.velocity;
             setRelativeVelocity(g, vij);
         }

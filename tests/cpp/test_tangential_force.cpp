@@ -2,6 +2,7 @@
 // Coulomb limit μ max(0, f_n + k'c δ) with the adhesion shift, slip reset of ξ.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>  // AngleAxis
 #include <cmath>
 
 #include "LawHarness.hpp"

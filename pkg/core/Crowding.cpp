@@ -28,6 +28,7 @@ void Crowding::startRun(int threads) {
     }
     clocks_.assign(threads, Clock());
     first_ = true;
+    suspect_ = false;
     over_ = false;
 }
 
@@ -61,8 +62,17 @@ int Crowding::decide(int team, int threads) {
     if (share >= kCrowded && !(oneThread_ > 0 && window > oneThread_)) {
         if (probing_) probeEvery_ = kFirstProbe;
         probing_ = false;
+        suspect_ = false;
         return team_ = team;
     }
+    // One crowded window of a team that has been stepping may be a moment's interruption (a
+    // kernel thread, a process starting): the team drops only when the next one is too. A trial
+    // of the full team is judged on its one window.
+    if (!probing_ && !suspect_) {
+        suspect_ = true;
+        return team_ = team;
+    }
+    suspect_ = false;
     probeEvery_ = probing_ ? std::min(2 * probeEvery_, kLastProbe) : kFirstProbe;
     untilProbe_ = probeEvery_;
     probing_ = false;

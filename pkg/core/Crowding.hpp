@@ -2,11 +2,11 @@
 // threads meet every step, so one that is off its core (another process has it) stalls the
 // others, who burn their cores waiting: two threads on a machine with one free core run several
 // times slower than one. Every kWindow steps each thread compares the CPU time it got with the
-// time that passed; when one got less than kCrowded of it, the run goes on with one thread (the
-// others sleep, using no core), or when a window of the full team took longer than the last
-// one on one thread (a competitor of low priority takes little CPU time from a thread but stalls
-// the team at every meeting); it tries the full team again now and then, less often each time it
-// finds the machine still crowded. The numbers do not depend on it (any team gives the same).
+// time that passed; when one got less than kCrowded of it, or when a window of the full team
+// took longer than the last one on one thread (a competitor of low priority takes little CPU
+// time from a thread but stalls the team at every meeting), in two windows running, the run goes
+// on with one thread (the others sleep, using no core); it tries the full team again now and
+// then, less often each time it finds the machine still crowded. The numbers do not depend on it (any team gives the same).
 #pragma once
 #include <condition_variable>
 #include <mutex>
@@ -42,6 +42,7 @@ private:
     double oneThread_ = 0;           // seconds of the last window on one thread (0: none yet)
     bool first_ = true;              // no window measured yet in this run
     bool probing_ = false;           // the full team on trial for one window
+    bool suspect_ = false;           // the last window of the team was crowded
     long untilProbe_ = 0, probeEvery_ = 0;  // windows
     long drops_ = 0;
     std::mutex mutex_;

@@ -314,7 +314,8 @@ void InteractionLoop::step(Scene& s) {
     if (plan_.rebalanceDue(t) && !s.serial([&] { plan_.rebalance(s); })) return;
     plan_.begin(t);
     plan_.pack<Fx::normalViscosity || Fx::friction, Fx::friction>(t, p);
-    plan_.produce(t, [&](std::int32_t k, const CrossHalo& j, Vector3r& f, Vector3r& qi, Vector3r& qj) {
+    plan_.produce(t, [&](std::int32_t k, const CrossHalo& j, Vector3r& f, Vector3r& qi, Vector3r& qj)
+                         __attribute__((always_inline)) {
         return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], j.pos, j.vel, j.angVel, phys, last, f, qi, qj);
     });
     CrossIntake<Fx::friction> intake = plan_.intake<Fx::friction>(t, p.force.data(), p.torque.data());

@@ -136,7 +136,7 @@ public:
     template <bool velocity, bool spin>
     void pack(int t, const Particles& p);
     template <class PairFn>
-    void produce(int t, PairFn&& pair);
+    HEALDEM_INLINE void produce(int t, PairFn&& pair);
     template <bool friction>
     CrossIntake<friction> intake(int t, Vector3r* force, Vector3r* torque) {
         Lane& l = lanes_[t];
@@ -204,7 +204,7 @@ void ThreadPlan::pack(int t, const Particles& p) {
 }
 
 template <class PairFn>
-void ThreadPlan::produce(int t, PairFn&& pair) {
+HEALDEM_INLINE void ThreadPlan::produce(int t, PairFn&& pair) {
     // Ascending, j's data from the halo once packed, published every 64 entries (each publication
     // moves a cache line to the other core and back) and at the end.
     Lane& l = lanes_[t];

@@ -86,7 +86,7 @@ private:
         // Per axis and cell coordinate c, its neighbours (near[a][nearStart[a][c] ..
         // nearStart[a][c + 1])): the neighbour's coordinate times the axis' stride in the cell
         // index, and the wrap (-1, 0, 1) that takes it next to c. One entry per image: an axis of
-        // one or two periodic cells lists a cell twice, with its two wraps.
+        // one or two periodic cells lists a cell more than once, with different wraps.
         struct Near {
             std::int32_t offset, wrap, side;  // side: -1, 0, 1 (below, at, above c)
             Real by;                           // wrap L [mm]

@@ -6,7 +6,8 @@
 // took longer than the last one on one thread (a competitor of low priority takes little CPU
 // time from a thread but stalls the team at every meeting), in two windows running, the run goes
 // on with one thread (the others sleep, using no core); it tries the full team again now and
-// then, less often each time it finds the machine still crowded. The numbers do not depend on it (any team gives the same).
+// then, less often each time it finds the machine still crowded. The numbers do not depend on
+// it (any team gives the same).
 #pragma once
 #include <condition_variable>
 #include <mutex>

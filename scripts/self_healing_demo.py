@@ -3,8 +3,8 @@
 
 Compresses a tablet without healing, with fast local healing (1/τD = 250, α = 0.9, kSH = 5) and
 with pre-emptive healing (every kc = kSH), prints σmax/σ0 of each and the gains over no healing,
-and writes the stress-strain figure and the three results folders. The tablet is the stored
-paper-size one (scripts/data/tablet_1728/) when present, otherwise a small one prepared here.
+and writes the stress-strain figure and the three results folders. The tablet is a small one
+prepared here; with --stored, the paper-size one of scripts/data/tablet_1728/.
 
 What it trades for speed (the embedded default, about 5 minutes on 2 cores): N = 216 instead of
 1728, a shortened relaxation (t0 = 2.5, tr1 = 10, tr2 = tr3 = 2.5 µs instead of 12.5, 200, 50,

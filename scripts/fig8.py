@@ -2,7 +2,7 @@
 """The paper's Fig. 8: the paper-size tablet compressed quasi-statically (τcos = 320 µs to ε = 0.05)
 without healing, with slow (1/τD = 0.5) and fast (1/τD = 250) local healing and with pre-emptive
 healing (α = 0.9, kc = 1, kSH = 5), beside the paper's claims: σmax +25 %, +100 % and +150 % over no
-healing, about 2,500 healing events at 1/τD = 250 (Herbst & Luding 2008 Sect. 4.2, Figs. 8-9).
+healing, about 2,500 healing events at 1/τD = 250 (Herbst & Luding 2008 Sect. 5.1-5.2, Figs. 8-9).
 
     /usr/bin/python3 scripts/fig8.py [--tablet scripts/data/tablet_1728] [--out doc/results/fig8]
                                      [--cases none,slow,fast,preemptive] [--threads 1]
@@ -69,7 +69,7 @@ def figure(done, rows):
     healed = rows[rows["case"] != "none"]
     x = range(len(healed))
     bx.bar([i - 0.2 for i in x], 100 * healed["gain_over_none"], 0.4, label="healdem")
-    bx.bar([i + 0.2 for i in x], 100 * healed["paper_gain"], 0.4, label="paper (Sect. 4.2)")
+    bx.bar([i + 0.2 for i in x], 100 * healed["paper_gain"], 0.4, label="paper (Sect. 5.1)")
     bx.set_xticks(list(x), list(healed["case"]))
     bx.set_ylabel("σmax gain over no healing [%]")
     if "fast" in done:

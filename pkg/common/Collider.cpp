@@ -84,7 +84,7 @@ void Collider::start(Scene& scene) {
     checkCell(scene);
     if (!lanes_.empty()) sinceBuild_ = lanes_[0].since;  // counted by the last run
     if (needsRebuild(scene)) {
-        build(scene);
+        build(scene, false);
     } else {
         buildNear(scene);  // walls may have been set or moved since (and state files do not keep it)
     }
@@ -94,10 +94,8 @@ void Collider::start(Scene& scene) {
 
 void Collider::checkCell(const Scene& scene) const {
     if (!scene.cell.enabled) return;
-    const Particles& p = scene.particles;
-    const Real aMax = *std::max_element(p.radius.begin(), p.radius.end());
     for (int a = 0; a < 3; ++a) {
-        const Real need = 2 * (2 * aMax + skin);
+        const Real need = 2 * (2 * aMax_ + skin);
         if (scene.cell.size[a] < need) {
             std::ostringstream s;
             s.precision(6);
@@ -155,12 +153,7 @@ void Collider::action(Scene& scene) {
         return;
     }
     if (stale || (rebuildEvery > 0 && me.since >= rebuildEvery)) {
-        // In parallel: the cells on one thread, each thread the pairs found from a share of the
-        // cells' slots (its particle range's bounds), the list sorted on one thread (the same
-        // list whatever the thread count).
-        if (!scene.serial([&] { bin(scene); })) return;
-        search(r.begin, r.end, found_[scene.rank()]);
-        scene.serial([&] { finish(scene); });
+        build(scene, true);
         return;
     }
     for (std::size_t w = 0; w < scene.walls.size(); ++w)
@@ -220,23 +213,46 @@ bool Collider::needsRebuild(const Scene& scene) const {
     return watch(scene, 0, n).moved2 > builtSkin_ * builtSkin_ / 4 || skin != builtSkin_;
 }
 
-void Collider::build(Scene& scene) {
-    bin(scene);
-    found_.resize(1);
-    search(0, scene.particles.size(), found_[0]);
-    finish(scene);
+void Collider::build(Scene& scene, bool inRun) {
+    // Every thread its own particles (Scene::owned) and the slots of the same bounds, which in the
+    // run's spatial order hold about the same particles, so that each thread mostly reads what it
+    // wrote; one thread for the few serial steps between. Outside a run (start) all on this thread.
+    const auto serial = [&](auto&& fn) {
+        if (inRun) return scene.serial(fn);
+        fn();
+        return true;
+    };
+    const auto meet = [&] {
+        if (inRun) scene.barrier();
+    };
+    const int t = scene.rank();
+    const Scene::Range r = scene.owned();
+    const std::size_t n = scene.particles.size();
+    if (!serial([&] { frame(scene); })) return;
+    binCount(scene, t, r.begin, r.end);
+    if (!serial([&] { binOffsets(scene); })) return;
+    binPlace(scene, t, r.begin, r.end);
+    meet();
+    // The search by equal shares of the slots: its work goes with the particles, not with the
+    // pairs that the InteractionLoop's shares balance (Scene::share).
+    const std::size_t team = static_cast<std::size_t>(scene.team());
+    search(n * t / team, n * (t + 1) / team, found_[t], countI_.data() + t * n);
+    if (!serial([&] { sortOffsets(scene); })) return;
+    place(t, n);
+    meet();
+    sortRange(scene, r.begin, r.end);
+    serial([&] { adopt(scene); });
 }
 
-void Collider::bin(Scene& scene) {
+void Collider::frame(Scene& scene) {
+    // The grid, its neighbour tables and the build's arrays sized for this particle count and team.
     const Particles& p = scene.particles;
     const std::size_t n = p.size();
-    for (std::size_t i = 0; i < n; ++i)  // a cell index of a non-finite position is undefined
-        if (!isFinite(p.pos[i])) scene.unstable(i, "has a non-finite position");
+    const std::size_t team = static_cast<std::size_t>(scene.team());
     Grid& g = grid_;
     g.periodic = scene.cell.enabled;
     g.L = scene.cell.size;
-    g.aMax = *std::max_element(p.radius.begin(), p.radius.end());
-    Real h = 2 * g.aMax + skin;  // cell edge >= the longest listed distance
+    Real h = 2 * aMax_ + skin;  // cell edge >= the longest listed distance (radii are fixed in a run)
     // Cell grid over the periodic cell, or over the particles' bounding box.
     if (g.periodic) {
         g.lo.setZero();
@@ -256,68 +272,11 @@ void Collider::bin(Scene& scene) {
         g.nc[a] = std::max(1, static_cast<int>(std::floor(g.extent[a] / h)));
         g.edge[a] = g.extent[a] / g.nc[a];
     }
+    g.nCells = static_cast<std::size_t>(g.nc[0]) * g.nc[1] * g.nc[2];
     // Cells numbered x fastest, as the spatial order numbers its own (SpatialOrder.cpp): the slots
     // then come in about the particles' order, and a thread's share of them (its particle range's
     // bounds) holds about its own particles.
     const int stride[3] = {1, g.nc[0], g.nc[0] * g.nc[1]};
-    const std::size_t nCells = static_cast<std::size_t>(g.nc[0]) * g.nc[1] * g.nc[2];
-    // Each particle's periodic image m = floor(u / L) of its position u relative to lo, its
-    // position wrapped into the periodic cell, u - m L, and its cell; then the same per slot.
-    std::vector<std::array<std::int32_t, 3>>& image = g.imageOf;
-    std::vector<std::array<std::int32_t, 3>>& coords = g.coordsOf;
-    std::vector<Vector3r>& wrapped = g.wrappedOf;
-    std::vector<std::int32_t>& cellOf = g.cellOf;
-    image.resize(n);
-    coords.resize(n);
-    wrapped.resize(n);
-    cellOf.resize(n);
-    Real invL[3], perCell[3];  // (multiplications, not divisions, per particle)
-    for (int a = 0; a < 3; ++a) {
-        invL[a] = g.periodic ? 1 / g.L[a] : 0;
-        perCell[a] = g.nc[a] / g.extent[a];
-    }
-    g.cellStart.assign(nCells + 1, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-        std::int32_t c = 0;
-        for (int a = 0; a < 3; ++a) {
-            Real u = p.pos[i][a] - g.lo[a];
-            image[i][a] = 0;
-            if (g.periodic) {
-                const Real m = std::floor(u * invL[a]);
-                if (!(std::abs(m) < kMaxImage))
-                    scene.unstable(i, "has drifted more than 2^29 periodic cells from the origin (image shifts are "
-                                      "32-bit)");
-                image[i][a] = static_cast<std::int32_t>(m);
-                u -= g.L[a] * m;
-            }
-            wrapped[i][a] = u;
-            coords[i][a] = std::min(std::max(static_cast<int>(u * perCell[a]), 0), g.nc[a] - 1);
-            c += coords[i][a] * stride[a];
-        }
-        cellOf[i] = c;
-        ++g.cellStart[c + 1];
-    }
-    for (std::size_t c = 0; c < nCells; ++c) g.cellStart[c + 1] += g.cellStart[c];
-    g.next.assign(g.cellStart.begin(), g.cellStart.end() - 1);
-    g.cellList.resize(n);
-    g.coords.resize(n);
-    g.image.resize(n);
-    // Padded by kChunk slots far away, which search() reads past a cell's end and never keeps.
-    const Real far = std::numeric_limits<Real>::infinity();
-    g.x.assign(n + kChunk, far);
-    g.y.assign(n + kChunk, far);
-    g.z.assign(n + kChunk, far);
-    g.r.assign(n + kChunk, 0);
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::int32_t k = g.next[cellOf[i]]++;
-        g.cellList[k] = static_cast<std::int32_t>(i);
-        g.coords[k] = coords[i];
-        g.image[k] = image[i];
-        g.x[k] = wrapped[i][0];
-        g.y[k] = wrapped[i][1];
-        g.z[k] = wrapped[i][2];
-        g.r[k] = p.radius[i];
-    }
     // Neighbour coordinates per axis: c - 1, c, c + 1, wrapped where periodic.
     for (int a = 0; a < 3; ++a) {
         g.near[a].clear();
@@ -339,11 +298,109 @@ void Collider::bin(Scene& scene) {
             g.nearStart[a].push_back(static_cast<std::int32_t>(g.near[a].size()));
         }
     }
+    g.cellCount.assign(team * g.nCells, 0);
+    g.cellStart.resize(g.nCells + 1);
+    g.imageOf.resize(n);
+    g.coordsOf.resize(n);
+    g.wrappedOf.resize(n);
+    g.cellOf.resize(n);
+    g.cellList.resize(n);
+    g.coords.resize(n);
+    g.image.resize(n);
+    // Padded by kChunk slots far away, which search() reads past a cell's end and never keeps.
+    for (std::vector<Real>* v : {&g.x, &g.y, &g.z, &g.r}) {
+        v->resize(n + kChunk);
+        std::fill(v->begin() + n, v->end(), v == &g.r ? 0 : std::numeric_limits<Real>::infinity());
+    }
+    found_.resize(team);
+    for (Found& f : found_) f.nonFinite = f.drifted = -1;
+    countI_.resize(team * n);
+    refPos_.resize(n);
 }
 
-void Collider::search(std::size_t begin, std::size_t end, Found& out) const {
+void Collider::binCount(Scene& scene, int t, std::size_t begin, std::size_t end) {
+    // Each particle's periodic image m = floor(u / L) of its position u relative to lo, its
+    // position wrapped into the periodic cell, u - m L, and its cell, counted per cell.
+    const Particles& p = scene.particles;
+    Grid& g = grid_;
+    const int stride[3] = {1, g.nc[0], g.nc[0] * g.nc[1]};
+    Real invL[3], perCell[3];  // (multiplications, not divisions, per particle)
+    for (int a = 0; a < 3; ++a) {
+        invL[a] = g.periodic ? 1 / g.L[a] : 0;
+        perCell[a] = g.nc[a] / g.extent[a];
+    }
+    std::int32_t* count = g.cellCount.data() + t * g.nCells;
+    Found& mine = found_[t];
+    for (std::size_t i = begin; i < end; ++i) {
+        std::int32_t c = 0;
+        for (int a = 0; a < 3; ++a) {
+            Real u = p.pos[i][a] - g.lo[a];
+            g.imageOf[i][a] = 0;
+            if (!std::isfinite(u)) {  // a cell index of a non-finite position is undefined
+                if (mine.nonFinite < 0) mine.nonFinite = static_cast<std::int64_t>(i);
+                u = 0;
+            } else if (g.periodic) {
+                const Real m = std::floor(u * invL[a]);
+                if (std::abs(m) < kMaxImage) {
+                    g.imageOf[i][a] = static_cast<std::int32_t>(m);
+                    u -= g.L[a] * m;
+                } else {
+                    if (mine.drifted < 0) mine.drifted = static_cast<std::int64_t>(i);
+                    u = 0;
+                }
+            }
+            g.wrappedOf[i][a] = u;
+            g.coordsOf[i][a] = std::min(std::max(static_cast<int>(u * perCell[a]), 0), g.nc[a] - 1);
+            c += g.coordsOf[i][a] * stride[a];
+        }
+        g.cellOf[i] = c;
+        ++count[c];
+    }
+    std::fill(countI_.begin() + t * p.size(), countI_.begin() + (t + 1) * p.size(), 0);  // for search()
+}
+
+void Collider::binOffsets(Scene& scene) {
+    // Unfit particles reported here, on one thread; then each cell's slots: cell by cell, and in
+    // a cell thread by thread (the particles in index order, whatever the thread count).
+    for (const Found& f : found_) {
+        if (f.nonFinite >= 0) scene.unstable(f.nonFinite, "has a non-finite position");
+        if (f.drifted >= 0)
+            scene.unstable(f.drifted, "has drifted more than 2^29 periodic cells from the origin (image shifts are "
+                                      "32-bit)");
+    }
+    Grid& g = grid_;
+    const std::size_t team = found_.size();
+    std::int32_t next = 0;
+    for (std::size_t c = 0; c < g.nCells; ++c) {
+        g.cellStart[c] = next;
+        for (std::size_t t = 0; t < team; ++t) {
+            const std::int32_t k = g.cellCount[t * g.nCells + c];
+            g.cellCount[t * g.nCells + c] = next;
+            next += k;
+        }
+    }
+    g.cellStart[g.nCells] = next;
+}
+
+void Collider::binPlace(const Scene& scene, int t, std::size_t begin, std::size_t end) {
+    const Particles& p = scene.particles;
+    Grid& g = grid_;
+    std::int32_t* next = g.cellCount.data() + t * g.nCells;
+    for (std::size_t i = begin; i < end; ++i) {
+        const std::int32_t k = next[g.cellOf[i]]++;
+        g.cellList[k] = static_cast<std::int32_t>(i);
+        g.coords[k] = g.coordsOf[i];
+        g.image[k] = g.imageOf[i];
+        g.x[k] = g.wrappedOf[i][0];
+        g.y[k] = g.wrappedOf[i][1];
+        g.z[k] = g.wrappedOf[i][2];
+        g.r[k] = p.radius[i];
+    }
+}
+
+void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32_t* countI) const {
     // The candidate pairs of the slots [begin, end) of cellList (a thread's share, in cell
-    // order), unsorted, i < j; it throws nothing (it runs on every thread). Each pair is found
+    // order), unsorted, i < j, counted per i in countI; it throws nothing (it runs on every thread). Each pair is found
     // once, from the particle whose neighbour holds the other in the forward half of the 3³
     // stencil (its own cell: the slots after it), and its image comes from the wrap that puts
     // that cell next to its own, not from a rounding per candidate. A cell farther than the
@@ -375,7 +432,7 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out) const {
         const std::int32_t s = static_cast<std::int32_t>(at);
         const std::array<std::int32_t, 3>& c = g.coords[at];
         const Real reachI = rs[s] + skin;
-        const Real reachMax = reachI + g.aMax;
+        const Real reachMax = reachI + aMax_;
         const Real farthest2 = reachMax * reachMax;
         const auto axis = [&](int a, Real u) {
             const Grid::Near* n = g.near[a].data();
@@ -421,38 +478,57 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out) const {
                 for (std::int32_t& x : sh.s) x = -x;
             out.pairs.push_back({std::min(i, j), std::max(i, j)});
             out.shifts.push_back(sh);
+            ++countI[std::min(i, j)];
         }
     }
 }
 
-void Collider::finish(Scene& scene) {
-    // The threads' pairs sorted by (i, j): counted by i, placed, and each i's few sorted by j.
-    // (Only the threads that stepped: the others' lists are from an earlier build, Crowding.hpp.)
-    const auto mine = found_.begin() + scene.team();
-    std::vector<std::int32_t>& first = grid_.next;  // the binning's scratch, free again
-    first.assign(scene.particles.size() + 1, 0);
-    std::size_t total = 0;
-    for (auto f = found_.begin(); f != mine; ++f) {
-        total += f->pairs.size();
-        for (const Pair& p : f->pairs) ++first[p.i + 1];
-    }
-    for (std::size_t i = 1; i < first.size(); ++i) first[i] += first[i - 1];
-    fresh_.resize(total);
-    freshShift_.resize(total);
-    for (auto f = found_.begin(); f != mine; ++f)
-        for (std::size_t k = 0; k < f->pairs.size(); ++k) {
-            const std::int32_t to = first[f->pairs[k].i]++;
-            fresh_[to] = f->pairs[k];
-            freshShift_[to] = f->shifts[k];
+void Collider::sortOffsets(Scene& scene) {
+    // The pairs sorted by (i, j), first counted by i: the places of each i's pairs, thread by
+    // thread (their order within an i is made by sortRange).
+    const std::size_t n = scene.particles.size(), team = found_.size();
+    firstOf_.resize(n + 1);
+    std::int32_t next = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+        firstOf_[i] = static_cast<std::size_t>(next);
+        for (std::size_t t = 0; t < team; ++t) {
+            const std::int32_t k = countI_[t * n + i];
+            countI_[t * n + i] = next;
+            next += k;
         }
-    for (std::size_t i = 0, k0 = 0; i + 1 < first.size(); k0 = first[i++])  // first[i]: now the end of i's
-        for (std::size_t k = k0 + 1; k < static_cast<std::size_t>(first[i]); ++k)
+    }
+    firstOf_[n] = static_cast<std::size_t>(next);
+    fresh_.resize(static_cast<std::size_t>(next));
+    freshShift_.resize(static_cast<std::size_t>(next));
+    scene.contacts.prepareMerge(static_cast<std::size_t>(next));
+}
+
+void Collider::place(int t, std::size_t n) {
+    const Found& f = found_[t];
+    std::int32_t* next = countI_.data() + t * n;
+    for (std::size_t k = 0; k < f.pairs.size(); ++k) {
+        const std::int32_t to = next[f.pairs[k].i]++;
+        fresh_[to] = f.pairs[k];
+        freshShift_[to] = f.shifts[k];
+    }
+}
+
+void Collider::sortRange(Scene& scene, std::size_t begin, std::size_t end) {
+    // The particles [begin, end): each i's few pairs sorted by j, their history taken over, and
+    // their positions kept as the build's reference.
+    for (std::size_t i = begin; i < end; ++i)
+        for (std::size_t k0 = firstOf_[i], k = k0 + 1; k < firstOf_[i + 1]; ++k)
             for (std::size_t m = k; m > k0 && fresh_[m].j < fresh_[m - 1].j; --m) {
                 std::swap(fresh_[m], fresh_[m - 1]);
                 std::swap(freshShift_[m], freshShift_[m - 1]);
             }
-    scene.contacts.merge(fresh_, freshShift_);
-    refPos_ = scene.particles.pos;
+    scene.contacts.mergeRange(fresh_, firstOf_[begin], firstOf_[end], static_cast<std::int32_t>(begin),
+                              static_cast<std::int32_t>(end));
+    std::copy(scene.particles.pos.begin() + begin, scene.particles.pos.begin() + end, refPos_.begin() + begin);
+}
+
+void Collider::adopt(Scene& scene) {
+    scene.contacts.adopt(fresh_, freshShift_);
     builtSkin_ = skin;
     buildNear(scene);
     sinceBuild_ = 0;

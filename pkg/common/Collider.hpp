@@ -47,7 +47,6 @@ public:
 
     long rebuilds() const { return rebuilds_; }
     long reorders() const { return reorders_; }  // times the spatial order was made afresh
-    void build(Scene& scene);  // rebuild now (on this thread)
     void checkCell(const Scene& scene) const;  // the periodic cell holds one image per pair
     // Each wall's Verlet list (WallContacts::near): the particles whose centre at the last build
     // was less than a_i + skin from the wall as it stands now. It holds every particle that can
@@ -66,21 +65,24 @@ private:
     bool needsRebuild(const Scene& scene) const;
     [[noreturn]] void reportUnstable(const Scene& scene) const;
 
-    // A build in three parts: bin (the cells, one thread), search (the pairs found from a range
-    // of cellList's slots, every thread its own), finish (the list sorted and merged, one thread).
+    // A build in parts that the threads share, each its own particles (Scene::owned) or slots,
+    // with serial steps between them (Collider.cpp, build): the same list for any thread count.
     struct Grid {
         bool periodic = false;
         Vector3r L, lo, extent, edge;  // edge: of a cell
-        Real aMax = 0;
         int nc[3] = {1, 1, 1};
+        std::size_t nCells = 0;
         std::vector<std::int32_t> cellStart, cellList;
+        // Per (thread, cell), [t * nCells + c]: the thread's particles in the cell, then the next
+        // slot for them (a cell's slots hold its particles in index order: thread by thread).
+        std::vector<std::int32_t> cellCount;
         // Per slot of cellList: the particle's position relative to lo, wrapped into the periodic
         // cell, its radius (these padded, Collider.cpp), its cell coordinates and its periodic
         // image (position = lo + wrapped + image L), so that a cell's candidates are read in a row.
         std::vector<Real> x, y, z, r;
         std::vector<std::array<std::int32_t, 3>> coords, image;
         // The binning's scratch, per particle (kept: no allocation per build).
-        std::vector<std::int32_t> cellOf, next;
+        std::vector<std::int32_t> cellOf;
         std::vector<std::array<std::int32_t, 3>> coordsOf, imageOf;
         std::vector<Vector3r> wrappedOf;
         // Per axis and cell coordinate c, its neighbours (near[a][nearStart[a][c] ..
@@ -98,18 +100,32 @@ private:
     struct Candidate {
         std::int32_t slot, visit;
     };
-    struct Found {
+    // What one thread found (a cache line apart from the next thread's: every pair found moves
+    // the ends of these vectors).
+    struct alignas(64) Found {
         std::vector<Pair> pairs;
         std::vector<ImageShift> shifts;
         std::vector<Candidate> scratch;  // one particle's candidates (kept: no allocation per build)
+        std::int64_t nonFinite = -1, drifted = -1;  // a particle binning found unfit (reported serially)
     };
-    void bin(Scene& scene);
-    void search(std::size_t begin, std::size_t end, Found& out) const;
-    void finish(Scene& scene);
+    void build(Scene& scene, bool inRun);
+    void frame(Scene& scene);                                  // serial
+    void binCount(Scene& scene, int t, std::size_t begin, std::size_t end);
+    void binOffsets(Scene& scene);                             // serial
+    void binPlace(const Scene& scene, int t, std::size_t begin, std::size_t end);
+    void search(std::size_t begin, std::size_t end, Found& out, std::int32_t* countI) const;
+    void sortOffsets(Scene& scene);                            // serial
+    void place(int t, std::size_t n);
+    void sortRange(Scene& scene, std::size_t begin, std::size_t end);
+    void adopt(Scene& scene);                                  // serial
     Grid grid_;
     std::vector<Found> found_;      // per thread
     std::vector<Pair> fresh_;       // the assembled list (then the old one: its memory is reused)
     std::vector<ImageShift> freshShift_;
+    // Per (thread, particle), [t * n + i]: the pairs of i that thread found, then the next place
+    // for them in fresh_; and per particle the first place of its pairs (+ the end).
+    std::vector<std::int32_t> countI_;
+    std::vector<std::size_t> firstOf_;
 
     // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
     // index of the particle at each place. Kept across runs and in state files, so that a run in
@@ -119,7 +135,7 @@ private:
     // nor the thread count.
     Reorder order_;
     long reorders_ = 0;
-    Real aMax_ = 0;
+    Real aMax_ = 0;  // the largest radius (set at start: radii are fixed while a run lasts) [mm]
     void renewOrder(Scene& scene);
 
     std::vector<Vector3r> refPos_;  // positions at the last build

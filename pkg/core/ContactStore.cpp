@@ -4,23 +4,29 @@
 
 namespace healdem {
 
-void ContactStore::merge(std::vector<Pair>& fresh, std::vector<ImageShift>& freshShift) {
-    std::vector<Real>& dm = spareDeltaMax_;
-    std::vector<Vector3r>& x = spareXi_;
-    dm.assign(fresh.size(), 0);
-    x.assign(tangential ? fresh.size() : 0, Vector3r::Zero());
-    std::size_t o = 0;
-    for (std::size_t n = 0; n < fresh.size() && o < pairs.size(); ++n) {
-        while (o < pairs.size() && pairs[o] < fresh[n]) ++o;
-        if (o < pairs.size() && pairs[o].samePair(fresh[n])) {
-            dm[n] = deltaMax[o];
-            if (tangential) x[n] = xi[o];
-        }
+void ContactStore::prepareMerge(std::size_t n) {
+    spareDeltaMax_.resize(n);
+    spareXi_.resize(tangential ? n : 0);
+}
+
+void ContactStore::mergeRange(const std::vector<Pair>& fresh, std::size_t f0, std::size_t f1, std::int32_t iBegin,
+                              std::int32_t iEnd) {
+    // Both lists sorted: one pass over the old pairs of the same particles.
+    std::size_t o = std::lower_bound(pairs.begin(), pairs.end(), Pair{iBegin, -1}) - pairs.begin();
+    const std::size_t oEnd = std::lower_bound(pairs.begin() + o, pairs.end(), Pair{iEnd, -1}) - pairs.begin();
+    for (std::size_t n = f0; n < f1; ++n) {
+        while (o < oEnd && pairs[o] < fresh[n]) ++o;
+        const bool kept = o < oEnd && pairs[o].samePair(fresh[n]);
+        spareDeltaMax_[n] = kept ? deltaMax[o] : 0;
+        if (tangential) spareXi_[n] = kept ? xi[o] : Vector3r::Zero();
     }
+}
+
+void ContactStore::adopt(std::vector<Pair>& fresh, std::vector<ImageShift>& freshShift) {
     pairs.swap(fresh);
     shift.swap(freshShift);
-    deltaMax.swap(dm);
-    xi.swap(x);
+    deltaMax.swap(spareDeltaMax_);
+    xi.swap(spareXi_);
     if (!snapshot.empty()) snapshot.assign(pairs.size(), NormalSnapshot{0, 0, 0});  // asked for: keep it sized
     ++version;
 }

@@ -45,10 +45,15 @@ struct ContactStore {
         tangential = on;
         xi.assign(on ? pairs.size() : 0, Vector3r::Zero());
     }
-    // Replace the pair list by `fresh` (sorted) with its shifts, carrying the history of pairs
-    // present in both. The old list is swapped into the arguments: a caller that keeps them
-    // reuses their memory at the next rebuild.
-    void merge(std::vector<Pair>& fresh, std::vector<ImageShift>& freshShift);
+    // Replace the pair list by `fresh` (sorted), carrying the history of pairs present in both,
+    // in three parts so that threads can share the middle one: size the history for n pairs;
+    // take it over for fresh[f0, f1), the pairs of the particles i in [iBegin, iEnd) (any split
+    // of the particles, on any thread); then swap the fresh list and its shifts in. The old list
+    // is swapped into the arguments: a caller that keeps them reuses their memory.
+    void prepareMerge(std::size_t n);
+    void mergeRange(const std::vector<Pair>& fresh, std::size_t f0, std::size_t f1, std::int32_t iBegin,
+                    std::int32_t iEnd);
+    void adopt(std::vector<Pair>& fresh, std::vector<ImageShift>& freshShift);
     // The particles were renumbered (particle i is now to[i], Scene::reorder): each pair mapped,
     // turned where needed so that i < j (a turned pair's shift and ξ change sign, exactly, as
     // r_ji = -r_ij), and the list sorted again.

@@ -217,12 +217,22 @@ void InteractionLoop::recheck(Scene& scene) {
 }
 
 void InteractionLoop::refreshPairConstants(const Scene& scene) {
+    sizePairConstants(scene);
+    setPairConstants(scene, 0, scene.contacts.size());
+    pairVersion_ = scene.contacts.version;
+}
+
+void InteractionLoop::sizePairConstants(const Scene& scene) {
+    const std::size_t m = scene.contacts.size();
+    pairDeltaStar_.resize(m);
+    pairSlope_.resize(m);
+    pairShift_.resize(scene.cell.enabled ? m : 0);
+}
+
+void InteractionLoop::setPairConstants(const Scene& scene, std::size_t k0, std::size_t k1) {
     const Particles& p = scene.particles;
     const ContactStore& c = scene.contacts;
-    pairDeltaStar_.resize(c.size());
-    pairSlope_.resize(c.size());
-    pairShift_.resize(scene.cell.enabled ? c.size() : 0);
-    for (std::size_t k = 0; k < c.size(); ++k) {
+    for (std::size_t k = k0; k < k1; ++k) {
         const Pair& pr = c.pairs[k];
         const HealPhys phys = scaleToContact(unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]],
                                              contactSize(p.radius[pr.i], p.radius[pr.j]));
@@ -231,7 +241,6 @@ void InteractionLoop::refreshPairConstants(const Scene& scene) {
         if (scene.cell.enabled)
             for (int a = 0; a < 3; ++a) pairShift_[k][a] = c.shift[k].s[a] * scene.cell.size[a];
     }
-    pairVersion_ = c.version;
 }
 
 void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
@@ -291,12 +300,22 @@ void InteractionLoop::step(Scene& s) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
     const int team = s.team();
-    if (pairVersion_ != c.version || (team > 1 && plan_.stale(s, c.version))) {
+    if (pairVersion_ != c.version) {
+        // A new list: every thread the constants of its particles' pairs, then the plan.
+        if (!s.serial([&] { sizePairConstants(s); })) return;
+        const Scene::Range r = s.owned();
+        const auto firstPair = [&](std::size_t i) {
+            return std::lower_bound(c.pairs.begin(), c.pairs.end(), Pair{static_cast<std::int32_t>(i), -1}) -
+                   c.pairs.begin();
+        };
+        setPairConstants(s, firstPair(r.begin), firstPair(r.end));
         const bool ok = s.serial([&] {
-            if (pairVersion_ != c.version) refreshPairConstants(s);
+            pairVersion_ = c.version;
             if (team > 1) plan_.make(s, c.version);
         });
         if (!ok) return;
+    } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] { plan_.make(s, c.version); })) {
+        return;
     }
     const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_);
     HealPhys phys{};

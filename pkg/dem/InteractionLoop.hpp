@@ -56,7 +56,9 @@ private:
     void wallForces(Scene& scene);
     void sumWallLoads(Scene& scene);
     void checkInitialOverlaps(Scene& scene) const;
-    void refreshPairConstants(const Scene& scene);
+    void refreshPairConstants(const Scene& scene);  // all of them (one thread)
+    void sizePairConstants(const Scene& scene);
+    void setPairConstants(const Scene& scene, std::size_t k0, std::size_t k1);  // of pairs [k0, k1)
 
     using Kernel = void (InteractionLoop::*)(Scene&);
     Kernel kernel_ = nullptr;

@@ -50,9 +50,11 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
     const std::vector<Pair>& pairs = s.contacts.pairs;
     const std::size_t n = s.particles.size(), nPairs = pairs.size();
     std::vector<std::size_t>& share = s.share;
-    std::vector<double> weight(n, nPairs == 0 ? 1.0 : 0.0);
+    std::vector<double>& weight = weight_;
+    weight.assign(n, nPairs == 0 ? 1.0 : 0.0);
     for (const Pair& pr : pairs) weight[pr.i] += 1;
-    std::vector<std::int32_t> ownerOf(n);
+    std::vector<std::int32_t>& ownerOf = ownerOf_;
+    ownerOf.resize(n);
     auto split = [&] {
         double total = 0;
         for (double w : weight) total += w;
@@ -79,29 +81,31 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
         const Pair key{static_cast<std::int32_t>(share[t]), -1};
         blockPair_[t] = std::lower_bound(pairs.begin(), pairs.end(), key) - pairs.begin();
     }
-    struct Entry {
-        std::int32_t j, i, k;
-        bool operator<(const Entry& o) const { return j < o.j || (j == o.j && i < o.i); }
-    };
-    std::vector<Entry> entries;
-    for (std::size_t k = 0; k < nPairs; ++k)
-        if (ownerOf[pairs[k].i] != ownerOf[pairs[k].j]) entries.push_back({pairs[k].j, pairs[k].i, static_cast<std::int32_t>(k)});
-    std::sort(entries.begin(), entries.end());
-    const std::size_t nEntries = entries.size();
+    // The cross entries in (j, i) order: counted by j, then placed in pair order (by i).
+    std::vector<std::int32_t>& firstOfJ = firstOfJ_;
+    firstOfJ.assign(n + 1, 0);
+    for (const Pair& pr : pairs)
+        if (ownerOf[pr.i] != ownerOf[pr.j]) ++firstOfJ[pr.j + 1];
+    for (std::size_t j = 0; j < n; ++j) firstOfJ[j + 1] += firstOfJ[j];
+    const std::size_t nEntries = static_cast<std::size_t>(firstOfJ[n]);
     crossSlot_.assign(nPairs, -1);
     entryPair_.resize(nEntries);
     entryJ_.resize(nEntries);
     entryOwner_.resize(nEntries);
     entryJOwner_.resize(nEntries);
-    produce_.assign(team, {});
-    for (std::size_t e = 0; e < nEntries; ++e) {
-        entryPair_[e] = entries[e].k;
-        entryJ_[e] = entries[e].j;
-        entryOwner_[e] = ownerOf[entries[e].i];
-        entryJOwner_[e] = ownerOf[entries[e].j];
-        crossSlot_[entries[e].k] = static_cast<std::int32_t>(e);
-        produce_[entryOwner_[e]].push_back(static_cast<std::int32_t>(e));
+    for (std::size_t k = 0; k < nPairs; ++k) {
+        const Pair& pr = pairs[k];
+        if (ownerOf[pr.i] == ownerOf[pr.j]) continue;
+        const std::int32_t e = firstOfJ[pr.j]++;
+        entryPair_[e] = static_cast<std::int32_t>(k);
+        entryJ_[e] = pr.j;
+        entryOwner_[e] = ownerOf[pr.i];
+        entryJOwner_[e] = ownerOf[pr.j];
+        crossSlot_[k] = e;
     }
+    produce_.resize(team);
+    for (std::vector<std::int32_t>& mine : produce_) mine.clear();
+    for (std::size_t e = 0; e < nEntries; ++e) produce_[entryOwner_[e]].push_back(static_cast<std::int32_t>(e));
     // One halo slot per distinct j (the entries are sorted by j), so each thread's slots are
     // contiguous like its entries.
     entryHalo_.resize(nEntries);

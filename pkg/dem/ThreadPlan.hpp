@@ -180,6 +180,8 @@ private:
     std::vector<std::size_t> haloFirst_;     // per thread: the slots it packs [first[t], first[t+1])
     std::vector<std::size_t> entryFirst_;    // per thread: its entries as j's owner
     std::vector<std::vector<std::int32_t>> produce_;  // per thread: the entries it computes, ascending
+    std::vector<double> weight_;             // make()'s scratch, per particle (kept: no allocation per plan)
+    std::vector<std::int32_t> ownerOf_, firstOfJ_;
     std::vector<CrossSideI> crossI_;
     std::vector<CrossSideJ> crossJ_;
     std::vector<CrossHalo> halo_;

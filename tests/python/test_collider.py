@@ -1,6 +1,7 @@
 """The neighbour list against a second method: every pair closer than a_i + a_j + skin (nearest
 periodic image), found by comparing all N² pairs, is listed and nothing else is, for periodic cells
-of two and more collider cells per axis, for drifted positions, shuffled orders and boxes."""
+of two and more collider cells per axis, for drifted positions, shuffled orders and boxes, and for
+the builds inside a run, which the threads share."""
 import numpy as np
 import pytest
 
@@ -22,7 +23,9 @@ def brute_force(pos, radii, skin, box=None):
     return as_set(inside & ~edge), as_set(edge)
 
 
-def listed_pairs(pos, radii, skin, box=None, walls=False):
+def listed_pairs(pos, radii, skin, box=None, walls=False, threads=0):
+    """The pairs listed by the build at a run's start (one thread), or with `threads`, by builds
+    inside a run on that many threads (a rebuild every step), with the positions they were made at."""
     s = healdem.Scene()
     s.log = None
     s.add_material(healdem.HealMat(kc=0.0, mu=0.0))
@@ -32,16 +35,23 @@ def listed_pairs(pos, radii, skin, box=None, walls=False):
     elif walls:
         lo, hi = pos.min(axis=0) - radii.max(), pos.max(axis=0) + radii.max()
         s.set_box(lo, hi)
-    s.engines = engines(collider=healdem.Collider(skin=skin), adopt=True)
+    s.engines = engines(collider=healdem.Collider(skin=skin, rebuild_every=1 if threads else 0), adopt=True)
     s.dt = 1e-9  # the list is built from the positions as given; the step barely moves them
-    s.run(1)
-    assert s.engines[1].rebuilds == 1
-    return set(map(tuple, np.sort(s.contact_pairs, axis=1).tolist()))
+    if threads:
+        s.threads = threads
+        s.run(3)
+        assert s.engines[1].rebuilds == 4
+        before = np.array(s.pos) - 1e-9 * np.array(s.vel)  # the last build's positions (leapfrog)
+    else:
+        s.run(1)
+        assert s.engines[1].rebuilds == 1
+        before = pos
+    return set(map(tuple, np.sort(s.contact_pairs, axis=1).tolist())), before
 
 
-def check(pos, radii, skin, box=None, walls=False):
-    sure, edge = brute_force(pos, radii, skin, box)
-    got = listed_pairs(pos, radii, skin, box, walls)
+def check(pos, radii, skin, box=None, walls=False, threads=0):
+    got, built = listed_pairs(pos, radii, skin, box, walls, threads)
+    sure, edge = brute_force(built, radii, skin, box)
     assert sure <= got, f"missing pairs: {sorted(sure - got)[:5]}"
     assert got <= sure | edge, f"pairs beyond reach: {sorted(got - sure - edge)[:5]}"
     return len(sure)
@@ -70,15 +80,15 @@ def test_positions_drifted_by_whole_cells_give_the_same_pairs():
     pos, radii, box = read_packing()
     rng = np.random.default_rng(2)
     drifted = pos + box * rng.integers(-1000, 1000, pos.shape)
-    assert listed_pairs(drifted, radii, 0.001, box) == listed_pairs(pos, radii, 0.001, box)
+    assert listed_pairs(drifted, radii, 0.001, box)[0] == listed_pairs(pos, radii, 0.001, box)[0]
 
 
 def test_a_shuffled_order_lists_the_same_pairs():
     pos, radii, box = read_packing()
     order = np.random.default_rng(5).permutation(len(pos))
-    shuffled = listed_pairs(pos[order], radii[order], 0.001, box)
+    shuffled = listed_pairs(pos[order], radii[order], 0.001, box)[0]
     mapped = {tuple(sorted((int(order[i]), int(order[j])))) for i, j in shuffled}
-    assert mapped == listed_pairs(pos, radii, 0.001, box)
+    assert mapped == listed_pairs(pos, radii, 0.001, box)[0]
 
 
 @pytest.mark.parametrize("walls", [False, True])
@@ -89,3 +99,15 @@ def test_a_scene_without_a_periodic_cell_lists_every_pair_within_reach(walls):
     radii = rng.uniform(0.003, 0.007, n)
     pos = rng.uniform(0, 1, (n, 3)) * [0.6, 0.08, 0.05]
     assert check(pos, radii, 0.003, walls=walls) > 100
+
+
+@pytest.mark.parametrize("threads", [2, 3])
+def test_builds_inside_a_run_shared_by_threads_list_every_pair_within_reach(threads):
+    """Each thread bins, searches and sorts its share (Collider::build): the same list as all N²."""
+    pos, radii, box = read_packing()
+    assert check(pos, radii, 0.001, box, threads=threads) > 7000
+    rng = np.random.default_rng(11)
+    n = 400
+    gas_radii = rng.uniform(0.003, 0.007, n)
+    gas = rng.uniform(0, 1, (n, 3)) * [0.6, 0.08, 0.05]
+    assert check(gas, gas_radii, 0.003, walls=True, threads=threads) > 100

@@ -301,19 +301,20 @@ void InteractionLoop::step(Scene& s) {
     ContactStore& c = s.contacts;
     const int team = s.team();
     if (pairVersion_ != c.version) {
-        // A new list: every thread the constants of its particles' pairs, then the plan.
-        if (!s.serial([&] { sizePairConstants(s); })) return;
+        // A new list: the plan, then every thread the constants of its own particles' pairs,
+        // which only it reads in this step (its block and its cross entries): no barrier after.
+        const bool ok = s.serial([&] {
+            sizePairConstants(s);
+            pairVersion_ = c.version;
+            if (team > 1) plan_.make(s, c.version);
+        });
+        if (!ok) return;
         const Scene::Range r = s.owned();
         const auto firstPair = [&](std::size_t i) {
             return std::lower_bound(c.pairs.begin(), c.pairs.end(), Pair{static_cast<std::int32_t>(i), -1}) -
                    c.pairs.begin();
         };
         setPairConstants(s, firstPair(r.begin), firstPair(r.end));
-        const bool ok = s.serial([&] {
-            pairVersion_ = c.version;
-            if (team > 1) plan_.make(s, c.version);
-        });
-        if (!ok) return;
     } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] { plan_.make(s, c.version); })) {
         return;
     }

@@ -88,13 +88,14 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
         if (ownerOf[pr.i] != ownerOf[pr.j]) ++firstOfJ[pr.j + 1];
     for (std::size_t j = 0; j < n; ++j) firstOfJ[j + 1] += firstOfJ[j];
     const std::size_t nEntries = static_cast<std::size_t>(firstOfJ[n]);
-    crossSlot_.assign(nPairs, -1);
+    crossSlot_.resize(nPairs);
     entryPair_.resize(nEntries);
     entryJ_.resize(nEntries);
     entryOwner_.resize(nEntries);
     entryJOwner_.resize(nEntries);
     for (std::size_t k = 0; k < nPairs; ++k) {
         const Pair& pr = pairs[k];
+        crossSlot_[k] = -1;
         if (ownerOf[pr.i] == ownerOf[pr.j]) continue;
         const std::int32_t e = firstOfJ[pr.j]++;
         entryPair_[e] = static_cast<std::int32_t>(k);

@@ -399,17 +399,17 @@ void Collider::binPlace(const Scene& scene, int t, std::size_t begin, std::size_
 }
 
 void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32_t* countI) const {
-    // The candidate pairs of the slots [begin, end) of cellList (a thread's share, in cell
-    // order), unsorted, i < j, counted per i in countI; it throws nothing (it runs on every thread). Each pair is found
-    // once, from the particle whose neighbour holds the other in the forward half of the 3³
-    // stencil (its own cell: the slots after it), and its image comes from the wrap that puts
-    // that cell next to its own, not from a rounding per candidate. A cell farther than the
-    // particle's longest reach, r_i + a_max + skin, is skipped: about half of them for the bench
-    // packing. (A rounding that shortens a gap keeps a cell; one that lengthened it would drop a
-    // pair at exactly its reach, which comes no nearer than touching before the next rebuild.)
-    // The cells visited are collected first and their slots read in chunks of kChunk, the
-    // candidates kept without a branch: few mispredicted branches per particle, where a loop
-    // over a cell's few particles and a test per cell cost one each.
+    // The candidate pairs of the slots [begin, end) of cellList (a thread's share, in cell order),
+    // unsorted, i < j, counted per i in countI; it throws nothing (it runs on every thread). Each pair
+    // is found once, from the particle whose neighbour holds the other in the forward half of the 3³
+    // stencil (its own cell: the slots after it), and its image comes from the wrap that puts that
+    // cell next to its own, not from a rounding per candidate. A cell farther than the particle's
+    // longest reach, r_i + a_max + skin, is skipped: about half of them for the bench packing. (A
+    // rounding that shortens a gap keeps a cell; one that lengthened it would drop a pair at exactly
+    // its reach, which comes no nearer than touching before the next rebuild.) The cells visited are
+    // collected first and their slots read in chunks of kChunk, the candidates kept without a branch:
+    // few mispredicted branches per particle, where a loop over a cell's few particles and a test per
+    // cell cost one each.
     const Grid& g = grid_;
     const std::int32_t* list = g.cellList.data();
     const Real* xs = g.x.data();

@@ -1,7 +1,7 @@
 // Collider: linked cells plus a Verlet list with a skin (YADE's verletDist). The list holds every
 // pair closer than a_i + a_j + skin; it is rebuilt only when some particle has moved more than
 // half the skin since the last build (then no pair can have come into contact unseen), or when
-// the particle count changed. Contact history is carried across rebuilds by ContactStore::merge.
+// the particle count changed. Contact history is carried across rebuilds by ContactStore::mergeRange.
 // Cost: linear in N for a build (counting sort into cells), linear for the displacement check.
 //
 // The displacement check, which reads every position every step, also watches the run: a

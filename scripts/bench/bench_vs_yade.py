@@ -88,6 +88,7 @@ def worker(cfg):
         "pairs": len(s.contact_pairs), "threads": s.threads, "ms_per_step": times, "ms_per_step_median": ms,
         "ns_per_contact_step": ms * 1e6 / s.n_contacts, "ns_per_particle_step": ms * 1e6 / s.n,
         "steps": cfg["steps"], "rebuilds_while_timed": collider.rebuilds - rebuilds0,
+        "crowded_drops": s.crowded_drops,  # runs that went on with one thread (a crowded machine)
         "peak_bytes_per_particle": (peak_kib - base_rss) * 1024 / s.n,
     }
 

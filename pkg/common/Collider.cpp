@@ -53,6 +53,23 @@ unsigned chunkHits(const Real* x, const Real* y, const Real* z, const Real* r, R
 constexpr long kOrderEvery = 1000;
 constexpr double kDisorder = 0.25;
 
+// Counts per (thread, bucket), count[t * buckets + b], turned in place into each thread's first
+// place in the bucket: buckets in order, a bucket's places thread by thread (so the threads'
+// items come in index order whatever the team). first[b]: the bucket's first place; first[buckets]
+// the total.
+void placesByThread(std::vector<std::int32_t>& count, std::size_t buckets, std::size_t team, std::int32_t* first) {
+    std::int32_t next = 0;
+    for (std::size_t b = 0; b < buckets; ++b) {
+        first[b] = next;
+        for (std::size_t t = 0; t < team; ++t) {
+            const std::int32_t k = count[t * buckets + b];
+            count[t * buckets + b] = next;
+            next += k;
+        }
+    }
+    first[buckets] = next;
+}
+
 bool isPermutation(const Reorder& order, std::size_t n) {
     if (order.size() != n) return false;
     std::vector<char> seen(n, 0);
@@ -368,18 +385,7 @@ void Collider::binOffsets(Scene& scene) {
             scene.unstable(f.drifted, "has drifted more than 2^29 periodic cells from the origin (image shifts are "
                                       "32-bit)");
     }
-    Grid& g = grid_;
-    const std::size_t team = found_.size();
-    std::int32_t next = 0;
-    for (std::size_t c = 0; c < g.nCells; ++c) {
-        g.cellStart[c] = next;
-        for (std::size_t t = 0; t < team; ++t) {
-            const std::int32_t k = g.cellCount[t * g.nCells + c];
-            g.cellCount[t * g.nCells + c] = next;
-            next += k;
-        }
-    }
-    g.cellStart[g.nCells] = next;
+    placesByThread(grid_.cellCount, grid_.nCells, found_.size(), grid_.cellStart.data());
 }
 
 void Collider::binPlace(const Scene& scene, int t, std::size_t begin, std::size_t end) {
@@ -486,21 +492,13 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32
 void Collider::sortOffsets(Scene& scene) {
     // The pairs sorted by (i, j), first counted by i: the places of each i's pairs, thread by
     // thread (their order within an i is made by sortRange).
-    const std::size_t n = scene.particles.size(), team = found_.size();
+    const std::size_t n = scene.particles.size();
     firstOf_.resize(n + 1);
-    std::int32_t next = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-        firstOf_[i] = static_cast<std::size_t>(next);
-        for (std::size_t t = 0; t < team; ++t) {
-            const std::int32_t k = countI_[t * n + i];
-            countI_[t * n + i] = next;
-            next += k;
-        }
-    }
-    firstOf_[n] = static_cast<std::size_t>(next);
-    fresh_.resize(static_cast<std::size_t>(next));
-    freshShift_.resize(static_cast<std::size_t>(next));
-    scene.contacts.prepareMerge(static_cast<std::size_t>(next));
+    placesByThread(countI_, n, found_.size(), firstOf_.data());
+    const auto total = static_cast<std::size_t>(firstOf_[n]);
+    fresh_.resize(total);
+    freshShift_.resize(total);
+    scene.contacts.prepareMerge(total);
 }
 
 void Collider::place(int t, std::size_t n) {
@@ -517,8 +515,8 @@ void Collider::sortRange(Scene& scene, std::size_t begin, std::size_t end) {
     // The particles [begin, end): each i's few pairs sorted by j, their history taken over, and
     // their positions kept as the build's reference.
     for (std::size_t i = begin; i < end; ++i)
-        for (std::size_t k0 = firstOf_[i], k = k0 + 1; k < firstOf_[i + 1]; ++k)
-            for (std::size_t m = k; m > k0 && fresh_[m].j < fresh_[m - 1].j; --m) {
+        for (std::int32_t k0 = firstOf_[i], k = k0 + 1; k < firstOf_[i + 1]; ++k)
+            for (std::int32_t m = k; m > k0 && fresh_[m].j < fresh_[m - 1].j; --m) {
                 std::swap(fresh_[m], fresh_[m - 1]);
                 std::swap(freshShift_[m], freshShift_[m - 1]);
             }

@@ -125,7 +125,7 @@ private:
     // Per (thread, particle), [t * n + i]: the pairs of i that thread found, then the next place
     // for them in fresh_; and per particle the first place of its pairs (+ the end).
     std::vector<std::int32_t> countI_;
-    std::vector<std::size_t> firstOf_;
+    std::vector<std::int32_t> firstOf_;
 
     // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
     // index of the particle at each place. Kept across runs and in state files, so that a run in

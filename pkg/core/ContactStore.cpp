@@ -12,8 +12,8 @@ void ContactStore::prepareMerge(std::size_t n) {
 void ContactStore::mergeRange(const std::vector<Pair>& fresh, std::size_t f0, std::size_t f1, std::int32_t iBegin,
                               std::int32_t iEnd) {
     // Both lists sorted: one pass over the old pairs of the same particles.
-    std::size_t o = std::lower_bound(pairs.begin(), pairs.end(), Pair{iBegin, -1}) - pairs.begin();
-    const std::size_t oEnd = std::lower_bound(pairs.begin() + o, pairs.end(), Pair{iEnd, -1}) - pairs.begin();
+    std::size_t o = firstPairOf(iBegin);
+    const std::size_t oEnd = firstPairOf(iEnd);
     for (std::size_t n = f0; n < f1; ++n) {
         while (o < oEnd && pairs[o] < fresh[n]) ++o;
         const bool kept = o < oEnd && pairs[o].samePair(fresh[n]);

@@ -3,6 +3,7 @@
 // a rebuild merges the old and new sorted lists so that history carries over, and the fixed
 // order makes every per-particle sum independent of how often the list is rebuilt.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
@@ -41,6 +42,11 @@ struct ContactStore {
     std::uint64_t version = 0;       // changes whenever the pair list does (caches key on it)
 
     std::size_t size() const { return pairs.size(); }
+    // The first pair whose i is at least `i` (the list is sorted by i): the pairs of particles
+    // [a, b) are [firstPairOf(a), firstPairOf(b)).
+    std::size_t firstPairOf(std::size_t i) const {
+        return std::lower_bound(pairs.begin(), pairs.end(), Pair{static_cast<std::int32_t>(i), -1}) - pairs.begin();
+    }
     void setTangential(bool on) {
         tangential = on;
         xi.assign(on ? pairs.size() : 0, Vector3r::Zero());

@@ -310,11 +310,7 @@ void InteractionLoop::step(Scene& s) {
         });
         if (!ok) return;
         const Scene::Range r = s.owned();
-        const auto firstPair = [&](std::size_t i) {
-            return std::lower_bound(c.pairs.begin(), c.pairs.end(), Pair{static_cast<std::int32_t>(i), -1}) -
-                   c.pairs.begin();
-        };
-        setPairConstants(s, firstPair(r.begin), firstPair(r.end));
+        setPairConstants(s, c.firstPairOf(r.begin), c.firstPairOf(r.end));
     } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] { plan_.make(s, c.version); })) {
         return;
     }

@@ -77,10 +77,7 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
     for (int t = 0; t < team; ++t)
         for (std::size_t q = share[t]; q < share[t + 1]; ++q) work_[t] += weight[q];
     blockPair_.assign(team + 1, nPairs);
-    for (int t = 0; t < team; ++t) {
-        const Pair key{static_cast<std::int32_t>(share[t]), -1};
-        blockPair_[t] = std::lower_bound(pairs.begin(), pairs.end(), key) - pairs.begin();
-    }
+    for (int t = 0; t < team; ++t) blockPair_[t] = s.contacts.firstPairOf(share[t]);
     // The cross entries in (j, i) order: counted by j, then placed in pair order (by i).
     std::vector<std::int32_t>& firstOfJ = firstOfJ_;
     firstOfJ.assign(n + 1, 0);

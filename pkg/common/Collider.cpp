@@ -315,6 +315,22 @@ void Collider::frame(Scene& scene) {
             g.nearStart[a].push_back(static_cast<std::int32_t>(g.near[a].size()));
         }
     }
+    g.xRuns.resize(4 * static_cast<std::size_t>(g.nc[0]));
+    for (int c = 0; c < g.nc[0]; ++c)
+        for (int reach = 0; reach < 4; ++reach) {
+            Grid::XRuns& runs = g.xRuns[4 * c + reach];
+            runs.count = 0;
+            for (std::int32_t k = g.nearStart[0][c]; k < g.nearStart[0][c + 1]; ++k) {
+                const Grid::Near& e = g.near[0][k];
+                if ((e.side < 0 && !(reach & 1)) || (e.side > 0 && !(reach & 2))) continue;
+                Grid::XRun* last = runs.count > 0 ? &runs.run[runs.count - 1] : nullptr;
+                if (last && last->end == e.offset && last->wrap == e.wrap) {
+                    ++last->end;
+                } else {
+                    runs.run[runs.count++] = {e.offset, e.offset + 1, e.wrap, e.by};
+                }
+            }
+        }
     g.cellCount.assign(team * g.nCells, 0);
     g.cellStart.resize(g.nCells + 1);
     g.imageOf.resize(n);
@@ -413,9 +429,11 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32
     // longest reach, r_i + a_max + skin, is skipped: about half of them for the bench packing. (A
     // rounding that shortens a gap keeps a cell; one that lengthened it would drop a pair at exactly
     // its reach, which comes no nearer than touching before the next rebuild.) The cells visited are
-    // collected first and their slots read in chunks of kChunk, the candidates kept without a branch:
-    // few mispredicted branches per particle, where a loop over a cell's few particles and a test per
-    // cell cost one each.
+    // collected first, a row's consecutive cells along x as one slot range (Grid::xRuns: 5 ranges
+    // for the forward half where there were 14 cells), and their slots read in chunks of kChunk, the
+    // candidates kept without a branch: few mispredicted branches per particle, where a loop over a
+    // cell's few particles and a test per cell cost one each (a cell holds 1.5 particles in the bench
+    // packing, a row about 4.5: a chunk of 8 covers it where it covered one cell).
     const Grid& g = grid_;
     const std::int32_t* list = g.cellList.data();
     const Real* xs = g.x.data();
@@ -430,36 +448,44 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32
         Real by[3];
         std::int32_t wrap[3];
     };
-    struct Axis {
-        const Grid::Near *begin, *end;
-        Real gap2[3];  // the squared distance to the cell below, at, above
-    };
     for (std::size_t at = begin; at < end; ++at) {
         const std::int32_t s = static_cast<std::int32_t>(at);
         const std::array<std::int32_t, 3>& c = g.coords[at];
         const Real reachI = rs[s] + skin;
         const Real reachMax = reachI + aMax_;
         const Real farthest2 = reachMax * reachMax;
-        const auto axis = [&](int a, Real u) {
-            const Grid::Near* n = g.near[a].data();
-            const Real below = std::max(Real(0), u - c[a] * g.edge[a]);
-            const Real above = std::max(Real(0), (c[a] + 1) * g.edge[a] - u);
-            return Axis{n + g.nearStart[a][c[a]], n + g.nearStart[a][c[a] + 1], {below * below, 0, above * above}};
-        };
-        const Axis az = axis(2, zs[s]), ay = axis(1, ys[s]), ax = axis(0, xs[s]);
-        Visit visits[14];
+        Real gap2[3][3];  // per axis: the squared distance to the cell below, at, above
+        const Real u[3] = {xs[s], ys[s], zs[s]};
+        for (int a = 0; a < 3; ++a) {
+            const Real below = std::max(Real(0), u[a] - c[a] * g.edge[a]);
+            const Real above = std::max(Real(0), (c[a] + 1) * g.edge[a] - u[a]);
+            gap2[a][0] = below * below;
+            gap2[a][1] = 0;
+            gap2[a][2] = above * above;
+        }
+        const Grid::Near* const ny = g.near[1].data();
+        const Grid::Near* const nz = g.near[2].data();
+        const Grid::XRuns* const rows = g.xRuns.data() + 4 * c[0];
+        Visit visits[15];
         int nv = 0;
-        for (const Grid::Near* ez = az.begin; ez != az.end; ++ez)
-            for (const Grid::Near* ey = ay.begin; ey != ay.end; ++ey)
-                for (const Grid::Near* ex = ax.begin; ex != ax.end; ++ex) {
-                    const int side = 9 * ez->side + 3 * ey->side + ex->side;  // > 0: forward (z, y, x)
-                    if (side < 0) continue;
-                    const std::int32_t cell = ez->offset + ey->offset + ex->offset;
-                    const Real gap2 = az.gap2[ez->side + 1] + ay.gap2[ey->side + 1] + ax.gap2[ex->side + 1];
-                    visits[nv] = {side == 0 ? s + 1 : g.cellStart[cell], g.cellStart[cell + 1],
-                                  {ex->by, ey->by, ez->by}, {ex->wrap, ey->wrap, ez->wrap}};
-                    nv += gap2 < farthest2;
+        // The rows of the forward half: (z, y) after (0, 0), whole, and the particle's own row from
+        // the slot after it; in each the cells within reach, run by run.
+        for (std::int32_t kz = g.nearStart[2][c[2]]; kz < g.nearStart[2][c[2] + 1]; ++kz)
+            for (std::int32_t ky = g.nearStart[1][c[1]]; ky < g.nearStart[1][c[1] + 1]; ++ky) {
+                const Grid::Near &ez = nz[kz], &ey = ny[ky];
+                const int row = 3 * ez.side + ey.side;  // > 0: forward (z, y)
+                if (row < 0) continue;
+                const Real gyz = gap2[2][ez.side + 1] + gap2[1][ey.side + 1];
+                if (!(gyz < farthest2)) continue;
+                const int reach = (row > 0 && gyz + gap2[0][0] < farthest2) | (gyz + gap2[0][2] < farthest2) << 1;
+                const Grid::XRuns& runs = rows[reach];
+                const std::int32_t base = ez.offset + ey.offset;
+                for (int q = 0; q < runs.count; ++q) {
+                    const Grid::XRun& x = runs.run[q];
+                    visits[nv++] = {row == 0 && q == 0 ? s + 1 : g.cellStart[base + x.first], g.cellStart[base + x.end],
+                                    {x.by, ey.by, ez.by}, {x.wrap, ey.wrap, ez.wrap}};
                 }
+            }
         std::size_t kept = 0;
         for (int v = 0; v < nv; ++v) {
             const Visit& cv = visits[v];

@@ -95,6 +95,19 @@ private:
         };
         std::vector<Near> near[3];
         std::vector<std::int32_t> nearStart[3];
+        // Along x the neighbours are consecutive cells (x is numbered fastest): per x coordinate c
+        // and the x neighbours a particle reaches, xRuns[4 c + reach] (reach bit 0: the cell below,
+        // bit 1: the one above; the cell at c always), the runs of consecutive cells of one wrap,
+        // each read as one slot range (one at most, two where a periodic row wraps).
+        struct XRun {
+            std::int32_t first, end, wrap;  // cells [first, end) of the row (x coordinates times 1)
+            Real by;                        // wrap L [mm]
+        };
+        struct XRuns {
+            XRun run[3];
+            int count;
+        };
+        std::vector<XRuns> xRuns;
     };
     // A candidate kept: its slot and the visit (neighbour cell and wrap) it was found in.
     struct Candidate {

@@ -301,14 +301,22 @@ void InteractionLoop::step(Scene& s) {
     ContactStore& c = s.contacts;
     const int team = s.team();
     if (pairVersion_ != c.version) {
-        // A new list: the plan, then every thread the constants of its own particles' pairs,
-        // which only it reads in this step (its block and its cross entries): no barrier after.
+        // A new list: the plan (made by the threads together while its shares hold), then every
+        // thread the constants of its own particles' pairs, which only it reads in this step (its
+        // block and its cross entries): no barrier after.
+        const bool kept = team > 1 && plan_.holds(s);
+        if (kept) plan_.count(s, s.rank());
         const bool ok = s.serial([&] {
             sizePairConstants(s);
             pairVersion_ = c.version;
-            if (team > 1) plan_.make(s, c.version);
+            if (kept) {
+                plan_.order(s, c.version);
+            } else if (team > 1) {
+                plan_.make(s, c.version);
+            }
         });
         if (!ok) return;
+        if (kept) plan_.place(s, s.rank());
         const Scene::Range r = s.owned();
         setPairConstants(s, c.firstPairOf(r.begin), c.firstPairOf(r.end));
     } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] { plan_.make(s, c.version); })) {

@@ -42,20 +42,20 @@ bool ThreadPlan::stale(const Scene& s, std::uint64_t pairVersion) const {
     return version_ != pairVersion || team_ != s.team() || lanes_[s.rank()].generation >= kLastGeneration;
 }
 
-void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
+void ThreadPlan::split(Scene& s) {
     // Thread t gets the fraction_[t] of the total weight (equal at first, then after the measured
     // speeds); the cross entries that weigh in are those of a first split by pairs alone.
     const int team = s.team();
     if (fraction_.size() != static_cast<std::size_t>(team)) fraction_.assign(team, 1.0 / team);
     const std::vector<Pair>& pairs = s.contacts.pairs;
-    const std::size_t n = s.particles.size(), nPairs = pairs.size();
+    const std::size_t n = s.particles.size();
     std::vector<std::size_t>& share = s.share;
     std::vector<double>& weight = weight_;
-    weight.assign(n, nPairs == 0 ? 1.0 : 0.0);
+    weight.assign(n, pairs.empty() ? 1.0 : 0.0);
     for (const Pair& pr : pairs) weight[pr.i] += 1;
     std::vector<std::int32_t>& ownerOf = ownerOf_;
     ownerOf.resize(n);
-    auto split = [&] {
+    auto once = [&] {
         double total = 0;
         for (double w : weight) total += w;
         share.assign(team + 1, n);
@@ -69,59 +69,94 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
         }
         for (int t = 0; t < team; ++t) std::fill(ownerOf.begin() + share[t], ownerOf.begin() + share[t + 1], t);
     };
-    split();
+    once();
     for (const Pair& pr : pairs)
         if (ownerOf[pr.i] != ownerOf[pr.j]) weight[pr.j] += kIntakeWeight;
-    split();
-    work_.assign(team, 0);
-    for (int t = 0; t < team; ++t)
-        for (std::size_t q = share[t]; q < share[t + 1]; ++q) work_[t] += weight[q];
-    blockPair_.assign(team + 1, nPairs);
-    for (int t = 0; t < team; ++t) blockPair_[t] = s.contacts.firstPairOf(share[t]);
-    // The cross entries in (j, i) order: counted by j, then placed in pair order (by i).
-    std::vector<std::int32_t>& firstOfJ = firstOfJ_;
-    firstOfJ.assign(n + 1, 0);
-    for (const Pair& pr : pairs)
-        if (ownerOf[pr.i] != ownerOf[pr.j]) ++firstOfJ[pr.j + 1];
-    for (std::size_t j = 0; j < n; ++j) firstOfJ[j + 1] += firstOfJ[j];
-    const std::size_t nEntries = static_cast<std::size_t>(firstOfJ[n]);
-    crossSlot_.resize(nPairs);
-    entryPair_.resize(nEntries);
-    entryJ_.resize(nEntries);
-    entryOwner_.resize(nEntries);
-    entryJOwner_.resize(nEntries);
-    for (std::size_t k = 0; k < nPairs; ++k) {
-        const Pair& pr = pairs[k];
-        crossSlot_[k] = -1;
-        if (ownerOf[pr.i] == ownerOf[pr.j]) continue;
-        const std::int32_t e = firstOfJ[pr.j]++;
-        entryPair_[e] = static_cast<std::int32_t>(k);
-        entryJ_[e] = pr.j;
-        entryOwner_[e] = ownerOf[pr.i];
-        entryJOwner_[e] = ownerOf[pr.j];
-        crossSlot_[k] = e;
-    }
+    once();
+}
+
+void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
+    const int team = s.team();
+    split(s);
+    blockPair_.resize(team + 1);
+    crossCount_.resize(static_cast<std::size_t>(team) * s.particles.size());
+    for (int t = 0; t < team; ++t) count(s, t);
+    order(s, pairVersion);
+    for (int t = 0; t < team; ++t) place(s, t);
+}
+
+bool ThreadPlan::holds(const Scene& s) const {
+    return team_ == s.team() && lanes_[s.rank()].generation < kLastGeneration;
+}
+
+void ThreadPlan::count(const Scene& s, int t) {
+    // The pairs sorted by i are oriented i < j: a pair of t's block is a cross entry when its j
+    // lies beyond t's share (a later thread's).
+    const std::vector<Pair>& pairs = s.contacts.pairs;
+    const std::size_t n = s.particles.size();
+    const auto beyond = static_cast<std::int32_t>(s.share[t + 1]);
+    const std::size_t k0 = s.contacts.firstPairOf(s.share[t]), k1 = s.contacts.firstPairOf(s.share[t + 1]);
+    blockPair_[t] = k0;
+    std::int32_t* count = crossCount_.data() + t * n;
+    std::fill(count + beyond, count + n, 0);
+    for (std::size_t k = k0; k < k1; ++k)
+        if (pairs[k].j >= beyond) ++count[pairs[k].j];
+}
+
+void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
+    // The cross entries in (j, i) order, the order in which j's owner adds their j sides: j by j,
+    // and for one j thread by thread (an earlier thread's i are the smaller); the counts turned
+    // into places. One halo slot per distinct j, so each thread's slots are contiguous like its
+    // entries. (Thread 0 is j's owner of none: j > i.)
+    const int team = s.team();
+    const std::size_t n = s.particles.size(), nPairs = s.contacts.size();
+    const std::vector<std::size_t>& share = s.share;
+    blockPair_[team] = nPairs;
+    entryJ_.clear();
+    entryOwner_.clear();
+    entryJOwner_.clear();
+    entryHalo_.clear();
+    haloJ_.clear();
     produce_.resize(team);
     for (std::vector<std::int32_t>& mine : produce_) mine.clear();
-    for (std::size_t e = 0; e < nEntries; ++e) produce_[entryOwner_[e]].push_back(static_cast<std::int32_t>(e));
-    // One halo slot per distinct j (the entries are sorted by j), so each thread's slots are
-    // contiguous like its entries.
-    entryHalo_.resize(nEntries);
-    haloJ_.clear();
-    for (std::size_t e = 0; e < nEntries; ++e) {
-        if (haloJ_.empty() || haloJ_.back() != entryJ_[e]) haloJ_.push_back(entryJ_[e]);
-        entryHalo_[e] = static_cast<std::int32_t>(haloJ_.size()) - 1;
+    entryFirst_.assign(team + 1, 0);
+    haloFirst_.assign(team + 1, 0);
+    for (int u = 1; u < team; ++u) {
+        entryFirst_[u] = entryJ_.size();
+        haloFirst_[u] = haloJ_.size();
+        for (std::size_t j = share[u]; j < share[u + 1]; ++j) {
+            const std::size_t before = entryJ_.size();
+            const auto slot = static_cast<std::int32_t>(haloJ_.size());
+            for (int t = 0; t < u; ++t) {
+                std::int32_t& c = crossCount_[t * n + j];
+                const std::int32_t k = c;
+                c = static_cast<std::int32_t>(entryJ_.size());
+                for (std::int32_t q = 0; q < k; ++q) {
+                    produce_[t].push_back(static_cast<std::int32_t>(entryJ_.size()));
+                    entryJ_.push_back(static_cast<std::int32_t>(j));
+                    entryOwner_.push_back(t);
+                    entryJOwner_.push_back(u);
+                    entryHalo_.push_back(slot);
+                }
+            }
+            if (entryJ_.size() > before) haloJ_.push_back(static_cast<std::int32_t>(j));
+        }
     }
-    haloFirst_.resize(team + 1);
-    entryFirst_.resize(team + 1);
-    for (int t = 0; t <= team; ++t) {
-        const auto first = static_cast<std::int32_t>(share[t]);
-        haloFirst_[t] = std::lower_bound(haloJ_.begin(), haloJ_.end(), first) - haloJ_.begin();
-        entryFirst_[t] = std::lower_bound(entryJ_.begin(), entryJ_.end(), first) - entryJ_.begin();
-    }
+    const std::size_t nEntries = entryJ_.size();
+    entryFirst_[team] = nEntries;
+    haloFirst_[team] = haloJ_.size();
+    entryPair_.resize(nEntries);
+    crossSlot_.resize(nPairs);
     crossI_.resize(nEntries);
     crossJ_.resize(nEntries);
     halo_.resize(haloJ_.size());
+    // The work planned per thread, the weights of split(): its pairs, kIntakeWeight per entry it
+    // takes in (and a particle each while there are no pairs).
+    work_.assign(team, 0);
+    for (int t = 0; t < team; ++t)
+        work_[t] = nPairs == 0 ? static_cast<double>(share[t + 1] - share[t])
+                               : static_cast<double>(blockPair_[t + 1] - blockPair_[t]) +
+                                     kIntakeWeight * static_cast<double>(entryFirst_[t + 1] - entryFirst_[t]);
     // Fresh progress and generations together, so that no earlier step's progress looks current.
     progress_ = std::make_unique<CrossProgress[]>(team);
     lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
@@ -130,12 +165,31 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
     team_ = team;
 }
 
+void ThreadPlan::place(const Scene& s, int t) {
+    // t's block in pair order: each cross entry at the next place of its j (so one j's entries
+    // come in i order), and each pair's entry or -1.
+    const std::vector<Pair>& pairs = s.contacts.pairs;
+    const auto beyond = static_cast<std::int32_t>(s.share[t + 1]);
+    std::int32_t* next = crossCount_.data() + t * s.particles.size();
+    for (std::size_t k = blockPair_[t], end = blockPair_[t + 1]; k < end; ++k) {
+        const std::int32_t j = pairs[k].j;
+        if (j < beyond) {
+            crossSlot_[k] = -1;
+            continue;
+        }
+        const std::int32_t e = next[j]++;
+        entryPair_[e] = static_cast<std::int32_t>(k);
+        crossSlot_[k] = e;
+    }
+}
+
 bool ThreadPlan::rebalanceDue(int t) const { return meters_[t].steps == kRebalanceEvery; }
 
 void ThreadPlan::rebalance(Scene& s) {
     // Each thread's speed (its planned work over the time it was busy, waits excluded) and the
-    // shares that would make them finish together; moved halfway there, and planned again if that
-    // changes a share by more than 0.5 % (the cores need not run at one speed).
+    // shares that would make them finish together; moved halfway there, and planned again if the
+    // plan's shares of the work are more than 0.5 % from them (the cores need not run at one
+    // speed, and the pair lists planned since the last split kept its shares).
     const int team = s.team();
     std::vector<double> speed(team);
     double total = 0;
@@ -149,10 +203,11 @@ void ThreadPlan::rebalance(Scene& s) {
     std::vector<double> f(team);
     double sum = 0;
     for (int t = 0; t < team; ++t) sum += f[t] = std::max(0.5 * fraction_[t] + 0.5 * speed[t] / total, 0.1 / team);
-    double change = 0;
+    double planned = 0, change = 0;
+    for (double w : work_) planned += w;
     for (int t = 0; t < team; ++t) {
-        change = std::max(change, std::abs(f[t] / sum - fraction_[t]));
         fraction_[t] = f[t] / sum;
+        change = std::max(change, std::abs(fraction_[t] - work_[t] / std::max(planned, 1e-300)));
     }
     if (change > 0.005) make(s, version_);
 }

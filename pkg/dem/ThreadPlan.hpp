@@ -8,7 +8,8 @@
 // owner into a halo, and hands j's side over through a record, published as it goes. j's owner,
 // summing its block, adds the j sides of a particle's entries before any other contribution to
 // it (CrossIntake), so every particle receives the same additions in the same order as with one
-// thread. The shares balance the work and follow the threads' measured speeds (rebalance).
+// thread. The shares balance the work and follow the threads' measured speeds (rebalance); they
+// are made at a run's first plan and at a rebalance, and a new pair list keeps them.
 #pragma once
 #include <algorithm>
 #include <atomic>
@@ -121,8 +122,15 @@ public:
     // Whether make() must run first: the pair list or the team changed, or the generations are
     // about to overflow the 32 bits the progress counters hold them in.
     bool stale(const Scene& s, std::uint64_t pairVersion) const;
-    void make(Scene& s, std::uint64_t pairVersion);  // in a serial part
+    void make(Scene& s, std::uint64_t pairVersion);  // shares and cross entries, in a serial part
     void invalidate() { team_ = 0; }                 // plan afresh at the next step (a run starts)
+    // A new pair list planned by the threads together, the shares kept (while holds()): each
+    // thread counts (its block's cross entries), one orders (serially), each places; only thread t
+    // reads what place(t) writes in the step that follows, so no barrier comes after it.
+    bool holds(const Scene& s) const;
+    void count(const Scene& s, int t);
+    void order(const Scene& s, std::uint64_t pairVersion);  // in a serial part
+    void place(const Scene& s, int t);
     // The shares checked against the measured speeds every kRebalanceEvery steps, counted across
     // the plans that rebuilds make (the same count on every thread).
     bool rebalanceDue(int t) const;
@@ -180,13 +188,17 @@ private:
     std::vector<std::size_t> haloFirst_;     // per thread: the slots it packs [first[t], first[t+1])
     std::vector<std::size_t> entryFirst_;    // per thread: its entries as j's owner
     std::vector<std::vector<std::int32_t>> produce_;  // per thread: the entries it computes, ascending
-    std::vector<double> weight_;             // make()'s scratch, per particle (kept: no allocation per plan)
-    std::vector<std::int32_t> ownerOf_, firstOfJ_;
+    std::vector<double> weight_;             // split()'s scratch, per particle (kept: no allocation per plan)
+    std::vector<std::int32_t> ownerOf_;
+    // Per (thread, particle), [t * n + j]: the cross entries of j in t's block (count), then the
+    // place of the next one (order, place).
+    std::vector<std::int32_t> crossCount_;
     std::vector<CrossSideI> crossI_;
     std::vector<CrossSideJ> crossJ_;
     std::vector<CrossHalo> halo_;
     std::unique_ptr<CrossProgress[]> progress_;
     std::vector<Lane> lanes_;
+    void split(Scene& s);  // the shares (Scene::share) after the pairs and fraction_
 };
 
 template <bool velocity, bool spin>

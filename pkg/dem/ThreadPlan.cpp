@@ -44,7 +44,9 @@ bool ThreadPlan::stale(const Scene& s, std::uint64_t pairVersion) const {
 
 void ThreadPlan::split(Scene& s) {
     // Thread t gets the fraction_[t] of the total weight (equal at first, then after the measured
-    // speeds); the cross entries that weigh in are those of a first split by pairs alone.
+    // speeds); the cross entries that weigh in are those of a first split by pairs alone. The
+    // weight of a share is the thread's planned work (the measure of its speed) until the next
+    // split: the lists planned in between keep the shares, and the speeds show how far they drift.
     const int team = s.team();
     if (fraction_.size() != static_cast<std::size_t>(team)) fraction_.assign(team, 1.0 / team);
     const std::vector<Pair>& pairs = s.contacts.pairs;
@@ -73,16 +75,26 @@ void ThreadPlan::split(Scene& s) {
     for (const Pair& pr : pairs)
         if (ownerOf[pr.i] != ownerOf[pr.j]) weight[pr.j] += kIntakeWeight;
     once();
+    work_.assign(team, 0);
+    for (int t = 0; t < team; ++t)
+        for (std::size_t q = share[t]; q < share[t + 1]; ++q) work_[t] += weight[q];
 }
 
 void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
     const int team = s.team();
     split(s);
     blockPair_.resize(team + 1);
+    produced_.resize(team);
     crossCount_.resize(static_cast<std::size_t>(team) * s.particles.size());
     for (int t = 0; t < team; ++t) count(s, t);
     order(s, pairVersion);
     for (int t = 0; t < team; ++t) place(s, t);
+    // Fresh progress and generations together, so that no earlier step's progress looks current.
+    // (A plan that keeps the shares keeps both: the generations go on rising, and what was
+    // published before it carries an older one.)
+    progress_ = std::make_unique<CrossProgress[]>(team);
+    lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
+    if (meters_.size() != static_cast<std::size_t>(team)) meters_.assign(team, Meter());
 }
 
 bool ThreadPlan::holds(const Scene& s) const {
@@ -99,8 +111,13 @@ void ThreadPlan::count(const Scene& s, int t) {
     blockPair_[t] = k0;
     std::int32_t* count = crossCount_.data() + t * n;
     std::fill(count + beyond, count + n, 0);
+    std::size_t mine = 0;
     for (std::size_t k = k0; k < k1; ++k)
-        if (pairs[k].j >= beyond) ++count[pairs[k].j];
+        if (pairs[k].j >= beyond) {
+            ++count[pairs[k].j];
+            ++mine;
+        }
+    produced_[t] = mine;
 }
 
 void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
@@ -112,55 +129,52 @@ void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
     const std::size_t n = s.particles.size(), nPairs = s.contacts.size();
     const std::vector<std::size_t>& share = s.share;
     blockPair_[team] = nPairs;
-    entryJ_.clear();
-    entryOwner_.clear();
-    entryJOwner_.clear();
-    entryHalo_.clear();
-    haloJ_.clear();
+    std::size_t nEntries = 0;
     produce_.resize(team);
-    for (std::vector<std::int32_t>& mine : produce_) mine.clear();
-    entryFirst_.assign(team + 1, 0);
-    haloFirst_.assign(team + 1, 0);
-    for (int u = 1; u < team; ++u) {
-        entryFirst_[u] = entryJ_.size();
-        haloFirst_[u] = haloJ_.size();
-        for (std::size_t j = share[u]; j < share[u + 1]; ++j) {
-            const std::size_t before = entryJ_.size();
-            const auto slot = static_cast<std::int32_t>(haloJ_.size());
-            for (int t = 0; t < u; ++t) {
-                std::int32_t& c = crossCount_[t * n + j];
-                const std::int32_t k = c;
-                c = static_cast<std::int32_t>(entryJ_.size());
-                for (std::int32_t q = 0; q < k; ++q) {
-                    produce_[t].push_back(static_cast<std::int32_t>(entryJ_.size()));
-                    entryJ_.push_back(static_cast<std::int32_t>(j));
-                    entryOwner_.push_back(t);
-                    entryJOwner_.push_back(u);
-                    entryHalo_.push_back(slot);
-                }
-            }
-            if (entryJ_.size() > before) haloJ_.push_back(static_cast<std::int32_t>(j));
-        }
+    produceAt_.assign(team, 0);
+    for (int t = 0; t < team; ++t) {
+        produce_[t].resize(produced_[t]);
+        nEntries += produced_[t];
     }
-    const std::size_t nEntries = entryJ_.size();
-    entryFirst_[team] = nEntries;
-    haloFirst_[team] = haloJ_.size();
-    entryPair_.resize(nEntries);
+    for (std::vector<std::int32_t>* v : {&entryPair_, &entryJ_, &entryOwner_, &entryJOwner_, &entryHalo_, &haloJ_})
+        v->resize(nEntries);
     crossSlot_.resize(nPairs);
     crossI_.resize(nEntries);
     crossJ_.resize(nEntries);
+    entryFirst_.assign(team + 1, 0);
+    haloFirst_.assign(team + 1, 0);
+    std::int32_t* const entryJ = entryJ_.data();
+    std::int32_t* const owner = entryOwner_.data();
+    std::int32_t* const jOwner = entryJOwner_.data();
+    std::int32_t* const halo = entryHalo_.data();
+    std::int32_t* const haloJ = haloJ_.data();
+    std::int32_t e = 0, h = 0;
+    for (int u = 1; u < team; ++u) {
+        entryFirst_[u] = static_cast<std::size_t>(e);
+        haloFirst_[u] = static_cast<std::size_t>(h);
+        for (std::size_t j = share[u]; j < share[u + 1]; ++j) {
+            const std::int32_t first = e;
+            for (int t = 0; t < u; ++t) {
+                std::int32_t& c = crossCount_[t * n + j];
+                const std::int32_t k = c;
+                c = e;
+                std::int32_t* mine = produce_[t].data() + produceAt_[t];
+                for (std::int32_t q = 0; q < k; ++q, ++e) {
+                    mine[q] = e;
+                    entryJ[e] = static_cast<std::int32_t>(j);
+                    owner[e] = t;
+                    jOwner[e] = u;
+                    halo[e] = h;
+                }
+                produceAt_[t] += static_cast<std::size_t>(k);
+            }
+            if (e > first) haloJ[h++] = static_cast<std::int32_t>(j);
+        }
+    }
+    entryFirst_[team] = nEntries;
+    haloFirst_[team] = static_cast<std::size_t>(h);
+    haloJ_.resize(static_cast<std::size_t>(h));
     halo_.resize(haloJ_.size());
-    // The work planned per thread, the weights of split(): its pairs, kIntakeWeight per entry it
-    // takes in (and a particle each while there are no pairs).
-    work_.assign(team, 0);
-    for (int t = 0; t < team; ++t)
-        work_[t] = nPairs == 0 ? static_cast<double>(share[t + 1] - share[t])
-                               : static_cast<double>(blockPair_[t + 1] - blockPair_[t]) +
-                                     kIntakeWeight * static_cast<double>(entryFirst_[t + 1] - entryFirst_[t]);
-    // Fresh progress and generations together, so that no earlier step's progress looks current.
-    progress_ = std::make_unique<CrossProgress[]>(team);
-    lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
-    if (meters_.size() != static_cast<std::size_t>(team)) meters_.assign(team, Meter());
     version_ = pairVersion;
     team_ = team;
 }
@@ -187,9 +201,9 @@ bool ThreadPlan::rebalanceDue(int t) const { return meters_[t].steps == kRebalan
 
 void ThreadPlan::rebalance(Scene& s) {
     // Each thread's speed (its planned work over the time it was busy, waits excluded) and the
-    // shares that would make them finish together; moved halfway there, and planned again if the
-    // plan's shares of the work are more than 0.5 % from them (the cores need not run at one
-    // speed, and the pair lists planned since the last split kept its shares).
+    // shares that would make them finish together; moved halfway there, and planned again if that
+    // changes a share by more than 0.5 % (the cores need not run at one speed, and the shares kept
+    // across new pair lists since the last split drift with them).
     const int team = s.team();
     std::vector<double> speed(team);
     double total = 0;
@@ -203,11 +217,10 @@ void ThreadPlan::rebalance(Scene& s) {
     std::vector<double> f(team);
     double sum = 0;
     for (int t = 0; t < team; ++t) sum += f[t] = std::max(0.5 * fraction_[t] + 0.5 * speed[t] / total, 0.1 / team);
-    double planned = 0, change = 0;
-    for (double w : work_) planned += w;
+    double change = 0;
     for (int t = 0; t < team; ++t) {
+        change = std::max(change, std::abs(f[t] / sum - fraction_[t]));
         fraction_[t] = f[t] / sum;
-        change = std::max(change, std::abs(fraction_[t] - work_[t] / std::max(planned, 1e-300)));
     }
     if (change > 0.005) make(s, version_);
 }

@@ -159,7 +159,7 @@ public:
 
 private:
     struct alignas(64) Lane {
-        std::uint64_t generation = 0;          // steps since the plan (the same on all threads)
+        std::uint64_t generation = 0;          // steps since make() (the same on all threads)
         double started = 0, waited = 0;        // this step's start [s] and seconds waited
         std::vector<std::uint64_t> seen;       // the last `done` read from each thread
         std::vector<std::uint64_t> seenPacked; // the last `packed` read from each thread
@@ -193,6 +193,7 @@ private:
     // Per (thread, particle), [t * n + j]: the cross entries of j in t's block (count), then the
     // place of the next one (order, place).
     std::vector<std::int32_t> crossCount_;
+    std::vector<std::size_t> produced_, produceAt_;  // per thread: its cross entries (count), placed so far (order)
     std::vector<CrossSideI> crossI_;
     std::vector<CrossSideJ> crossJ_;
     std::vector<CrossHalo> halo_;

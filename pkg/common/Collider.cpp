@@ -6,6 +6,7 @@
 #include <immintrin.h>
 #endif
 #include <limits>
+#include <omp.h>
 #include <sstream>
 #include <stdexcept>
 
@@ -250,10 +251,10 @@ void Collider::build(Scene& scene, bool inRun) {
     if (!serial([&] { binOffsets(scene); })) return;
     binPlace(scene, t, r.begin, r.end);
     meet();
-    // The search by equal shares of the slots: its work goes with the particles, not with the
-    // pairs that the InteractionLoop's shares balance (Scene::share).
-    const std::size_t team = static_cast<std::size_t>(scene.team());
-    search(n * t / team, n * (t + 1) / team, found_[t], countI_.data() + t * n);
+    // The search by shares of the slots that follow its own measured times (balanceSearch).
+    const double started = inRun ? omp_get_wtime() : 0;
+    search(searchShare_[t], searchShare_[t + 1], found_[t], countI_.data() + t * n);
+    if (inRun) found_[t].seconds = omp_get_wtime() - started;
     if (!serial([&] { sortOffsets(scene); })) return;
     place(t, n);
     meet();
@@ -346,8 +347,15 @@ void Collider::frame(Scene& scene) {
         std::fill(v->begin() + n, v->end(), v == &g.r ? 0 : std::numeric_limits<Real>::infinity());
     }
     found_.resize(team);
-    for (Found& f : found_) f.nonFinite = f.drifted = -1;
+    for (Found& f : found_) {
+        f.nonFinite = f.drifted = -1;
+        f.seconds = 0;
+    }
     countI_.resize(team * n);
+    if (searchShare_.size() != team + 1 || searchShare_[team] != n) {
+        searchShare_.resize(team + 1);
+        for (std::size_t t = 0; t <= team; ++t) searchShare_[t] = n * t / team;
+    }
     refPos_.resize(n);
 }
 
@@ -515,6 +523,32 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32
     }
 }
 
+void Collider::balanceSearch() {
+    // The search's work goes with the slots, but a slot that another core binned costs this VM
+    // about 3 times as much to read (its cache lines move), and the binning follows the
+    // InteractionLoop's shares: so the slots are shared by the threads' measured speeds, moved
+    // halfway to the shares that would have made the last search end together on all threads
+    // (the list does not depend on them). Equal shares at first (frame).
+    const std::size_t team = found_.size();
+    std::vector<std::size_t>& b = searchShare_;
+    const std::size_t n = b[team];
+    double total = 0;
+    std::vector<double>& speed = searchSpeed_;
+    speed.resize(team);
+    for (std::size_t t = 0; t < team; ++t) {
+        if (!(found_[t].seconds > 0)) return;  // not timed (outside a run)
+        speed[t] = static_cast<double>(std::max<std::size_t>(b[t + 1] - b[t], 1)) / found_[t].seconds;
+        total += speed[t];
+    }
+    double sum = 0;
+    for (std::size_t t = 1; t < team; ++t) {
+        sum += speed[t - 1];
+        const double target = static_cast<double>(n) * sum / total;
+        b[t] = static_cast<std::size_t>(std::llround(0.5 * (static_cast<double>(b[t]) + target)));
+        b[t] = std::min(std::max(b[t], b[t - 1]), n);
+    }
+}
+
 void Collider::sortOffsets(Scene& scene) {
     // The pairs sorted by (i, j), first counted by i: the places of each i's pairs, thread by
     // thread (their order within an i is made by sortRange).
@@ -522,6 +556,7 @@ void Collider::sortOffsets(Scene& scene) {
     firstOf_.resize(n + 1);
     placesByThread(countI_, n, found_.size(), firstOf_.data());
     const auto total = static_cast<std::size_t>(firstOf_[n]);
+    balanceSearch();  // for the next build
     fresh_.resize(total);
     freshShift_.resize(total);
     scene.contacts.prepareMerge(total);

@@ -120,6 +120,7 @@ private:
         std::vector<ImageShift> shifts;
         std::vector<Candidate> scratch;  // one particle's candidates (kept: no allocation per build)
         std::int64_t nonFinite = -1, drifted = -1;  // a particle binning found unfit (reported serially)
+        double seconds = 0;                          // its last search took (in a run) [s]
     };
     void build(Scene& scene, bool inRun);
     void frame(Scene& scene);                                  // serial
@@ -127,6 +128,7 @@ private:
     void binOffsets(Scene& scene);                             // serial
     void binPlace(const Scene& scene, int t, std::size_t begin, std::size_t end);
     void search(std::size_t begin, std::size_t end, Found& out, std::int32_t* countI) const;
+    void balanceSearch();                                      // serial
     void sortOffsets(Scene& scene);                            // serial
     void place(int t, std::size_t n);
     void sortRange(Scene& scene, std::size_t begin, std::size_t end);
@@ -139,6 +141,8 @@ private:
     // for them in fresh_; and per particle the first place of its pairs (+ the end).
     std::vector<std::int32_t> countI_;
     std::vector<std::int32_t> firstOf_;
+    std::vector<std::size_t> searchShare_;  // per thread: the slots it searches [share[t], share[t + 1])
+    std::vector<double> searchSpeed_;       // balanceSearch()'s scratch
 
     // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
     // index of the particle at each place. Kept across runs and in state files, so that a run in

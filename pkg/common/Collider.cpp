@@ -474,7 +474,7 @@ void Collider::search(std::size_t begin, std::size_t end, Found& out, std::int32
         const Grid::Near* const ny = g.near[1].data();
         const Grid::Near* const nz = g.near[2].data();
         const Grid::XRuns* const rows = g.xRuns.data() + 4 * c[0];
-        Visit visits[15];
+        Visit visits[15];  // the 5 forward rows, at most 3 runs each
         int nv = 0;
         // The rows of the forward half: (z, y) after (0, 0), whole, and the particle's own row from
         // the slot after it; in each the cells within reach, run by run.

@@ -7,7 +7,8 @@ spheres, periodic, ~5,930 contacts) statically with Δt = 5e-6 and Luding's law:
 Law2_ScGeom_HealPhys_Luding with every effect on, YADE's Law2_ScGeom_LudingPhys_Basic
 (scripts/bench/yade_luding.py). Each configuration runs in a fresh process: warm-up steps, then
 `reps` timed runs of `steps` steps. Also measured: healdem with reduced effect sets (what each
-effect costs), 1 vs 2 threads, and N scaling by tiling the periodic packing K³ times
+effect costs), 1 vs 2 threads (also taking turns in one process: this VM runs a process at one of
+two speeds, doc/performance.md run (e)), and N scaling by tiling the periodic packing K³ times
 (1.7e3, 1.4e4, 1.1e5 particles) with peak memory per particle.
 
     /usr/bin/python3 scripts/bench/bench_vs_yade.py [--steps 20000] [--warmup 2000] [--reps 3]
@@ -74,16 +75,28 @@ def worker(cfg):
     s.threads = cfg["threads"]
     collider = healdem.Collider(rebuild_every=cfg.get("rebuild_every", 0))
     s.engines = [healdem.ForceResetter(), collider, healdem.InteractionLoop(), healdem.NewtonIntegrator()]
-    s.run(cfg["warmup"])
+    # "alternate": 1 and 2 threads rep by rep in this one process (this VM runs a process at one
+    # of two speeds, about 1.35x apart and kept for its life: a ratio of two processes may mix them).
+    counts = (1, 2) if cfg.get("alternate") else (cfg["threads"],)
+    for threads in reversed(counts):
+        s.threads = threads
+        s.run(cfg["warmup"])
     rebuilds0 = collider.rebuilds
-    times = []
+    by_threads = {t: [] for t in counts}
     for _ in range(cfg["reps"]):
-        t0 = time.perf_counter()
-        s.run(cfg["steps"])
-        times.append((time.perf_counter() - t0) / cfg["steps"] * 1e3)
+        for threads in counts:
+            s.threads = threads
+            t0 = time.perf_counter()
+            s.run(cfg["steps"])
+            by_threads[threads].append((time.perf_counter() - t0) / cfg["steps"] * 1e3)
+    times = by_threads[counts[-1]]
     peak_kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     ms = statistics.median(times)
-    return {
+    extra = {}
+    if cfg.get("alternate"):
+        extra = {"ms_per_step_1_thread": statistics.median(by_threads[1]), "ms_per_step_by_threads": by_threads,
+                 "thread_speedup": statistics.median(by_threads[1]) / ms}
+    return extra | {
         "engine": "healdem", "effects": s.engines[2].kernel, "n_particles": s.n, "n_contacts": int(s.n_contacts),
         "pairs": len(s.contact_pairs), "threads": s.threads, "ms_per_step": times, "ms_per_step_median": ms,
         "ns_per_contact_step": ms * 1e6 / s.n_contacts, "ns_per_particle_step": ms * 1e6 / s.n,
@@ -169,8 +182,9 @@ def main():
     big = 2 if args.quick else 4
     cases = {"shuffled": {"shuffle": True}, f"tile{big}": {"tile": big},
              f"tile{big} shuffled": {"tile": big, "shuffle": True}, "rebuild every 10": {"rebuild_every": 10},
-             "busy core": {"busy": True}}
-    runs |= {f"case:{name}:{t}": [] for name in cases for t in (1, 2)}
+             "busy core": {"busy": True}, "one process": {"alternate": True}}
+    runs |= {f"case:{name}:{t}": [] for name in cases for t in (1, 2) if not cases[name].get("alternate")}
+    runs["case:one process"] = []
     for _ in range(args.rounds):
         for threads in (1, 2):
             runs[f"yade{threads}"].append(run_yade(args, threads))
@@ -180,7 +194,10 @@ def main():
             runs[f"effects:{name}"].append(run_worker(cfg(material)))
         for tile in tiles:
             runs[f"tile:{tile}"].append(run_worker(cfg(tile=tile, steps=max(200, args.steps // tile**3))))
+        runs["case:one process"].append(run_worker(cfg(threads=2) | {"alternate": True}))
         for name, case in cases.items():
+            if case.get("alternate"):
+                continue
             for threads in (1, 2):
                 c = cfg(threads=threads, tile=case.get("tile", 1), steps=max(200, args.steps // case.get("tile", 1)**3))
                 c |= {k: v for k, v in case.items() if k in ("shuffle", "rebuild_every")}
@@ -222,6 +239,13 @@ def main():
               f"{fmt(r['rounds'])} ms/step)")
     results["cases"] = {}
     for name in cases:
+        if cases[name].get("alternate"):
+            r = results["cases"][name] = pick(f"case:{name}")
+            print(f"{name}, file order (N = {r['n_particles']}), 1 and 2 threads rep by rep in one process: 1 thread "
+                  f"{r['ms_per_step_1_thread']:.4f} ms/step, 2 threads {r['ms_per_step_median']:.4f} ms/step (2 vs 1: "
+                  f"{r['thread_speedup']:.2f}x; rounds' 2 vs 1 "
+                  f"{fmt([g['thread_speedup'] for g in runs[f'case:{name}'] if g])})")
+            continue
         r1, r2 = pick(f"case:{name}:1"), pick(f"case:{name}:2")
         results["cases"][name] = {1: r1, 2: r2}
         print(f"{name} (N = {r1['n_particles']}): 1 thread {r1['ms_per_step_median']:.4f} ms/step, 2 threads "

@@ -349,7 +349,7 @@ void Collider::frame(Scene& scene) {
     found_.resize(team);
     for (Found& f : found_) {
         f.nonFinite = f.drifted = -1;
-        f.seconds = 0;
+        f.seconds = -1;  // not timed (a build outside a run)
     }
     countI_.resize(team * n);
     if (searchShare_.size() != team + 1 || searchShare_[team] != n) {
@@ -536,8 +536,8 @@ void Collider::balanceSearch() {
     std::vector<double>& speed = searchSpeed_;
     speed.resize(team);
     for (std::size_t t = 0; t < team; ++t) {
-        if (!(found_[t].seconds > 0)) return;  // not timed (outside a run)
-        speed[t] = static_cast<double>(std::max<std::size_t>(b[t + 1] - b[t], 1)) / found_[t].seconds;
+        if (found_[t].seconds < 0) return;  // not timed (outside a run)
+        speed[t] = static_cast<double>(std::max<std::size_t>(b[t + 1] - b[t], 1)) / std::max(found_[t].seconds, 1e-9);
         total += speed[t];
     }
     double sum = 0;

@@ -120,7 +120,7 @@ private:
         std::vector<ImageShift> shifts;
         std::vector<Candidate> scratch;  // one particle's candidates (kept: no allocation per build)
         std::int64_t nonFinite = -1, drifted = -1;  // a particle binning found unfit (reported serially)
-        double seconds = 0;                          // its last search took (in a run) [s]
+        double seconds = -1;                         // its last search took (in a run; -1: not timed) [s]
     };
     void build(Scene& scene, bool inRun);
     void frame(Scene& scene);                                  // serial

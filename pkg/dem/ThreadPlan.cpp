@@ -39,7 +39,7 @@ void await(const std::atomic<std::uint64_t>& published, std::uint64_t need, std:
 }
 
 bool ThreadPlan::stale(const Scene& s, std::uint64_t pairVersion) const {
-    return version_ != pairVersion || team_ != s.team() || lanes_[s.rank()].generation >= kLastGeneration;
+    return version_ != pairVersion || !holds(s);
 }
 
 void ThreadPlan::split(Scene& s) {

@@ -54,12 +54,9 @@ def read_packing_arrays(path, tile):
     return data[:, :3], data[:, 3], np.array(box)
 
 
-def worker(cfg):
-    """One healdem configuration in this (fresh) process; returns a dict of measurements."""
-    base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    sys.path.insert(0, str(ROOT / "build" / "python"))
-    import healdem
-
+def bench_scene(healdem, cfg):
+    """The benchmark's scene from `cfg` (packing, tile, and optionally shuffle, material, dt,
+    threads, rebuild_every) with the given healdem module; returns it and its Collider."""
     pos, radii, box = read_packing_arrays(cfg["packing"], cfg["tile"])
     if cfg.get("shuffle"):  # particle indices in random order (the order YADE's makeCloud gives)
         import numpy as np
@@ -68,13 +65,23 @@ def worker(cfg):
         pos, radii = pos[order], radii[order]
     s = healdem.Scene()
     s.log = None
-    s.add_material(healdem.HealMat(**cfg["material"]))
+    s.add_material(healdem.HealMat(**cfg.get("material", {})))
     s.add_spheres(pos, radii)
     s.set_periodic(box)
-    s.dt = cfg["dt"]
-    s.threads = cfg["threads"]
+    s.dt = cfg.get("dt", 5e-6)
+    s.threads = cfg.get("threads", 1)
     collider = healdem.Collider(rebuild_every=cfg.get("rebuild_every", 0))
     s.engines = [healdem.ForceResetter(), collider, healdem.InteractionLoop(), healdem.NewtonIntegrator()]
+    return s, collider
+
+
+def worker(cfg):
+    """One healdem configuration in this (fresh) process; returns a dict of measurements."""
+    base_rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    sys.path.insert(0, str(ROOT / "build" / "python"))
+    import healdem
+
+    s, collider = bench_scene(healdem, cfg)
     # "alternate": 1 and 2 threads rep by rep in this one process (this VM runs a process at one
     # of two speeds, about 1.35x apart and kept for its life: a ratio of two processes may mix them).
     counts = (1, 2) if cfg.get("alternate") else (cfg["threads"],)

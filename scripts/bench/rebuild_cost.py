@@ -29,18 +29,9 @@ def worker(tree, cfg):
     sys.path.insert(0, str(pathlib.Path(tree).resolve() / "build" / "python"))
     sys.path.insert(0, str(ROOT / "scripts" / "bench"))
     import healdem
-    from bench_vs_yade import read_packing_arrays
+    from bench_vs_yade import bench_scene
 
-    pos, radii, box = read_packing_arrays(cfg["packing"], cfg["tile"])
-    s = healdem.Scene()
-    s.log = None
-    s.add_material(healdem.HealMat())
-    s.add_spheres(pos, radii)
-    s.set_periodic(box)
-    s.dt = 5e-6
-    s.threads = cfg["threads"]
-    collider = healdem.Collider()
-    s.engines = [healdem.ForceResetter(), collider, healdem.InteractionLoop(), healdem.NewtonIntegrator()]
+    s, collider = bench_scene(healdem, cfg)
     times = {0: [], 1: []}
     for rep in range(-1, cfg["reps"]):
         for every in (0, 1):

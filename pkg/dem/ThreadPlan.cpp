@@ -20,8 +20,8 @@ constexpr int kSpins = 2000;
 constexpr std::uint64_t kLastGeneration = (std::uint64_t(1) << 32) - 1;
 }  // namespace
 
-void await(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen, double& waited) {
-    if (seen >= need) return;
+void awaitPublished(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen,
+                    double& waited) {
     seen = published.load(std::memory_order_acquire);
     if (seen >= need) return;
     const double t0 = omp_get_wtime();

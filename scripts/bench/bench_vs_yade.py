@@ -189,8 +189,9 @@ def main():
     big = 2 if args.quick else 4
     cases = {"shuffled": {"shuffle": True}, f"tile{big}": {"tile": big},
              f"tile{big} shuffled": {"tile": big, "shuffle": True}, "rebuild every 10": {"rebuild_every": 10},
-             "busy core": {"busy": True}, "one process": {"alternate": True}}
-    runs |= {f"case:{name}:{t}": [] for name in cases for t in (1, 2) if not cases[name].get("alternate")}
+             "busy core": {"busy": True}}
+    runs |= {f"case:{name}:{t}": [] for name in cases for t in (1, 2)}
+    # And the file order on 1 and 2 threads taking turns in one process (the worker's "alternate").
     runs["case:one process"] = []
     for _ in range(args.rounds):
         for threads in (1, 2):
@@ -203,8 +204,6 @@ def main():
             runs[f"tile:{tile}"].append(run_worker(cfg(tile=tile, steps=max(200, args.steps // tile**3))))
         runs["case:one process"].append(run_worker(cfg(threads=2) | {"alternate": True}))
         for name, case in cases.items():
-            if case.get("alternate"):
-                continue
             for threads in (1, 2):
                 c = cfg(threads=threads, tile=case.get("tile", 1), steps=max(200, args.steps // case.get("tile", 1)**3))
                 c |= {k: v for k, v in case.items() if k in ("shuffle", "rebuild_every")}
@@ -246,18 +245,16 @@ def main():
               f"{fmt(r['rounds'])} ms/step)")
     results["cases"] = {}
     for name in cases:
-        if cases[name].get("alternate"):
-            r = results["cases"][name] = pick(f"case:{name}")
-            print(f"{name}, file order (N = {r['n_particles']}), 1 and 2 threads rep by rep in one process: 1 thread "
-                  f"{r['ms_per_step_1_thread']:.4f} ms/step, 2 threads {r['ms_per_step_median']:.4f} ms/step (2 vs 1: "
-                  f"{r['thread_speedup']:.2f}x; rounds' 2 vs 1 "
-                  f"{fmt([g['thread_speedup'] for g in runs[f'case:{name}'] if g])})")
-            continue
         r1, r2 = pick(f"case:{name}:1"), pick(f"case:{name}:2")
         results["cases"][name] = {1: r1, 2: r2}
         print(f"{name} (N = {r1['n_particles']}): 1 thread {r1['ms_per_step_median']:.4f} ms/step, 2 threads "
               f"{r2['ms_per_step_median']:.4f} ms/step (2 vs 1: {r1['ms_per_step_median'] / r2['ms_per_step_median']:.2f}x;"
               f" rounds {fmt(r1['rounds'])} / {fmt(r2['rounds'])})")
+    r = results["cases"]["one process"] = pick("case:one process")
+    print(f"one process, file order (N = {r['n_particles']}), 1 and 2 threads rep by rep in one process: 1 thread "
+          f"{r['ms_per_step_1_thread']:.4f} ms/step, 2 threads {r['ms_per_step_median']:.4f} ms/step (2 vs 1: "
+          f"{r['thread_speedup']:.2f}x; rounds' 2 vs 1 "
+          f"{fmt([g['thread_speedup'] for g in runs['case:one process'] if g])})")
     if args.out:
         args.out.write_text(json.dumps(results, indent=1) + "\n")
     y1 = results["yade"][1]

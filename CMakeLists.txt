@@ -15,6 +15,14 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # No fused multiply-adds behind our back: the one-thread and several-thread paths of the
 # interaction loop must round identically (bit-identical results for any thread count).
 add_compile_options(-ffp-contract=off)
+# The interaction loop's step is one large function per effect set, with the pair kernel inlined
+# in three loops (one thread, cross entries, block). GCC's default growth limits for large
+# functions stop inlining inside it, and what they leave out of line moved with unrelated changes
+# (10-13 % of a 2-thread step, doc/performance.md run of 2026-12-17 (a)).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(--param=large-function-growth=400 --param=large-function-insns=10000
+                      --param=inline-unit-growth=200)
+endif()
 # healdem is built on the machine that runs it (scripts/setup.sh), so it may use all of that
 # machine's instructions (AVX2/FMA: about 8 % faster contact loops, doc/performance.md). Turn off
 # to build a binary for other machines.

@@ -16,12 +16,12 @@ add_compile_options(-Wall -Wextra -Wpedantic)
 # interaction loop must round identically (bit-identical results for any thread count).
 add_compile_options(-ffp-contract=off)
 # The interaction loop's step is one large function per effect set, with the pair kernel inlined
-# in three loops (one thread, cross entries, block). GCC's default growth limits for large
-# functions stop inlining inside it, and what they leave out of line moved with unrelated changes
-# (10-13 % of a 2-thread step, doc/performance.md run of 2026-12-17 (a)).
+# in three loops (one thread, cross entries, block). InteractionLoop.cpp sits at GCC's default
+# limit on how much inlining may grow a translation unit (inline-unit-growth=40; 45 already inlines
+# all of it), so unrelated changes moved calls out of line (10-13 % of a 2-thread step,
+# doc/performance.md run of 2026-12-17 (a)). 200 leaves a wide margin.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
-  add_compile_options(--param=large-function-growth=400 --param=large-function-insns=10000
-                      --param=inline-unit-growth=200)
+  add_compile_options(--param=inline-unit-growth=200)
 endif()
 # healdem is built on the machine that runs it (scripts/setup.sh), so it may use all of that
 # machine's instructions (AVX2/FMA: about 8 % faster contact loops, doc/performance.md). Turn off

@@ -1,7 +1,11 @@
 #include "Crowding.hpp"
 
 #include <algorithm>
+#include <cstdlib>
+#include <cstring>
 #include <ctime>
+#include <stdexcept>
+#include <string>
 
 namespace healdem {
 
@@ -21,6 +25,17 @@ double seconds(clockid_t clock) {
 }  // namespace
 
 void Crowding::startRun(int threads) {
+    const char* mode = std::getenv("HEALDEM_CROWDING");
+    if (!mode || !*mode || !std::strcmp(mode, "measure")) {
+        mode_ = Mode::Measure;
+    } else if (!std::strcmp(mode, "never")) {
+        mode_ = Mode::Never;
+    } else if (!std::strcmp(mode, "always")) {
+        mode_ = Mode::Always;
+    } else {
+        throw std::invalid_argument(std::string("HEALDEM_CROWDING = '") + mode +
+                                    "' is invalid: must be measure (the default), never or always");
+    }
     if (threads != threads_) {
         threads_ = team_ = threads;
         probeEvery_ = untilProbe_ = kFirstProbe;
@@ -49,6 +64,11 @@ int Crowding::decide(int team, int threads) {
         first_ = false;
         if (team_ == 1) parkedAt_ = wakes_;
         return team_;
+    }
+    if (mode_ == Mode::Never) return team_ = threads;
+    if (mode_ == Mode::Always) {
+        if (team > 1) ++drops_, parkedAt_ = wakes_;
+        return team_ = 1;
     }
     const double window = clocks_[0].window;
     if (team == 1) {

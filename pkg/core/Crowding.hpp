@@ -7,7 +7,9 @@
 // time from a thread but stalls the team at every meeting), in two windows running, the run goes
 // on with one thread (the others sleep, using no core); it tries the full team again now and
 // then, less often each time it finds the machine still crowded. The numbers do not depend on
-// it (any team gives the same).
+// it (any team gives the same). HEALDEM_CROWDING=never keeps the full team whatever the machine
+// does (timings of the team alone); =always drops to one thread at the first window and stays
+// there (how the tests reach the parked threads' paths on any machine).
 #pragma once
 #include <condition_variable>
 #include <mutex>
@@ -46,6 +48,7 @@ private:
     bool suspect_ = false;           // the last window of the team was crowded
     long untilProbe_ = 0, probeEvery_ = 0;  // windows
     long drops_ = 0;
+    enum class Mode { Measure, Never, Always } mode_ = Mode::Measure;  // HEALDEM_CROWDING
     std::mutex mutex_;
     std::condition_variable cv_;
     long wakes_ = 0, resume_ = 0;

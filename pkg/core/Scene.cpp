@@ -422,33 +422,18 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
         ~Done() { running = false; }
     } done{running_};
     if (share.size() != static_cast<std::size_t>(threads) + 1 || share.back() != particles.size()) shareEqually(threads);
-    halted_ = false;
-    error_ = nullptr;
-    if (threads == 1) {
-        try {  // an engine's error (an unstable step) ends the run like one in a serial part
-            runSteps(steps, poll, checkEvery);
-        } catch (...) {
-            error_ = std::current_exception();
-        }
-    } else {
-        // One parallel region for the whole run: a fork and join per step would cost a good part
-        // of a small scene's step (doc/performance.md).
-        crowding_.startRun(threads);
-#pragma omp parallel num_threads(threads)
-        {
-#pragma omp single
-            {
-                team_ = omp_get_num_threads();  // fewer than asked if OpenMP limits them
-                if (team_ != threads) shareEqually(team_);
-            }
-            runSteps(steps, poll, checkEvery);
-        }
-        team_ = 1;
+    try {  // every exit of a run passes here (Team.hpp)
+        team_.run(threads, [&](int size) { if (size != threads) shareEqually(size); },
+                  [&](int) { runSteps(steps, poll, checkEvery); });
+    } catch (...) {
+        running_ = false;
+        restoreUserOrder();
+        settled = placement();
+        throw;
     }
     running_ = false;
     restoreUserOrder();
     settled = placement();  // what a run left is no placement of the user's (Scene::placedByHand)
-    if (error_) std::rethrow_exception(error_);
     // The last step's state is checked like every other (the collider checks it at the next step).
     std::size_t bad;
     std::string what;
@@ -456,17 +441,20 @@ void Scene::run(long steps, const std::function<bool()>& poll, long checkEvery) 
 }
 
 void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEvery) {
-    const int me = rank();
-    const bool several = team_ > 1;
-    for (long s = 0; s < steps && !halted_; ++s) {
-        if (several && s % Crowding::kWindow == 0 && !regroup(me, s)) return;
+    const int me = team_.rank();
+    const bool several = team_.size() > 1;  // the region's threads, before crowding may park some
+    const auto changed = [&] {
+        for (auto& e : engines) e->teamChanged(*this);
+    };
+    for (long s = 0; s < steps && !team_.halted(); ++s) {
+        if (several && s % Crowding::kWindow == 0 && !team_.regroup(me, s, changed)) return;
         for (auto& e : engines) {
             if (e->shared()) {
                 e->action(*this);
             } else {
                 serial([&] { e->action(*this); });
             }
-            if (halted_) return;
+            if (team_.halted()) return;
         }
         // time and step are only read in serial parts and between runs.
         if (rank() == 0) {
@@ -477,35 +465,15 @@ void Scene::runSteps(long steps, const std::function<bool()>& poll, long checkEv
             serial([&] {
                 // Python sees the user's order; the run goes on in its own.
                 restoreUserOrder();
-                halted_ = poll();
+                const bool stop = poll();
                 reorder(parked_);
-                if (!halted_) recheck();  // what Python may have changed, from the next step on
+                if (stop) {
+                    team_.halt();
+                } else {
+                    recheck();  // what Python may have changed, from the next step on
+                }
             });
     }
-    if (several && me == 0) crowding_.finish();  // a sleeping thread's run is over too
-}
-
-bool Scene::regroup(int me, long& step) {
-    // All threads that step meet: the team changes only here, between two barriers of them all
-    // (or, from one thread, before it wakes the others and meets them).
-    crowding_.stamp(me);
-    const int before = team_;
-    if (before > 1) teamBarrier();
-    if (me == 0) {
-        team_ = crowding_.decide(before, threads);
-        if (team_ != before)
-            for (auto& e : engines) e->teamChanged(*this);
-        if (before == 1 && team_ > 1) crowding_.wake(step);
-    }
-    if (before > 1) teamBarrier();  // the sleepers-to-be read team_ after it
-    if (team_ > 1 && before == 1) {
-        teamBarrier();  // thread 0 meets the threads it woke
-    } else if (me >= team_) {
-        if (!crowding_.park(step)) return false;  // the run ended while it slept
-        crowding_.stamp(me, true);
-        teamBarrier();
-    }
-    return true;
 }
 
 void Scene::reorder(const Reorder& from) {
@@ -554,35 +522,17 @@ void Scene::shareEqually(int team) {
     for (int t = 0; t <= team; ++t) share[t] = n * t / team;
 }
 
-int Scene::rank() const { return team_ > 1 ? omp_get_thread_num() : 0; }
+int Scene::rank() const { return team_.rank(); }
 
 Scene::Range Scene::owned() const {
-    if (team_ == 1) return {0, particles.size()};
-    const int t = omp_get_thread_num();
+    if (team_.size() == 1) return {0, particles.size()};
+    const int t = team_.rank();
     return {share[t], share[t + 1]};
 }
 
-void Scene::barrier() const {
-    if (team_ > 1) teamBarrier();
-}
+void Scene::barrier() const { team_.barrier(); }
 
-void Scene::teamBarrier() const {
-#pragma omp barrier
-}
-
-bool Scene::serial(const std::function<void()>& fn) {
-    barrier();
-    if (rank() == 0) {
-        try {
-            fn();
-        } catch (...) {
-            error_ = std::current_exception();
-            halted_ = true;
-        }
-    }
-    barrier();
-    return !halted_;
-}
+bool Scene::serial(const std::function<void()>& fn) { return team_.serial(fn); }
 
 Real defaultWallMass(Real totalMass, std::size_t n) { return totalMass / std::cbrt(static_cast<Real>(n)); }
 

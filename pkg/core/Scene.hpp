@@ -11,11 +11,11 @@
 
 #include "ContactStore.hpp"
 #include "Effects.hpp"
-#include "Crowding.hpp"
 #include "Engine.hpp"
 #include "Material.hpp"
 #include "Particles.hpp"
 #include "SpatialOrder.hpp"
+#include "Team.hpp"
 #include "Wall.hpp"
 
 namespace healdem {
@@ -139,7 +139,7 @@ public:
         std::size_t begin, end;
     };
     int rank() const;
-    int team() const { return team_; }
+    int team() const { return team_.size(); }
     Range owned() const;
     void barrier() const;
     bool serial(const std::function<void()>& fn);
@@ -147,7 +147,7 @@ public:
     // the InteractionLoop in a serial part (balanced by its work).
     std::vector<std::size_t> share;
     // Times a run went on with one thread because the machine was crowded (Crowding.hpp).
-    long crowdedDrops() const { return crowding_.drops(); }
+    long crowdedDrops() const { return team_.crowdedDrops(); }
 
 private:
     static std::uint64_t nextId();
@@ -160,8 +160,6 @@ private:
     void say(const std::string& m);
     void runSteps(long steps, const std::function<bool()>& poll, long checkEvery);
     void startRun();         // start() without putting the particles back in the user's order
-    bool regroup(int me, long& step);  // every Crowding::kWindow steps: the team of the next ones
-    void teamBarrier() const;          // a barrier of all the run's threads
     void restoreUserOrder(); // the particles in the user's order, the run's order kept in parked_
     void shareEqually(int team);  // shares of n/team particles each
     std::string lastEffectsLine_;
@@ -169,11 +167,8 @@ private:
     Reorder user_;    // per storage index: the user's index (empty: the user's order)
     Reorder parked_;  // the run's order while the until callback runs
     std::uint64_t fixed_ = 0;  // fingerprint() when the run started
-    int team_ = 1;  // the threads that step now (all of them, or 1 while the machine is crowded)
-    Crowding crowding_;
+    Team team_;  // the run's threads (Team.hpp)
     bool running_ = false;
-    bool halted_ = false;
-    std::exception_ptr error_;
 };
 
 // Default mass of a pressure-controlled wall: the mass of one layer of particles,

@@ -8,7 +8,7 @@ Law2_ScGeom_HealPhys_Luding with every effect on, YADE's Law2_ScGeom_LudingPhys_
 (scripts/bench/yade_luding.py). Each configuration runs in a fresh process: warm-up steps, then
 `reps` timed runs of `steps` steps. Also measured: healdem with reduced effect sets (what each
 effect costs), 1 vs 2 threads (also taking turns in one process: this VM runs a process at one of
-two speeds, doc/performance.md run (e)), and N scaling by tiling the periodic packing K³ times
+two speeds, doc/benchmarks/log.md run (e)), and N scaling by tiling the periodic packing K³ times
 (1.7e3, 1.4e4, 1.1e5 particles) with peak memory per particle.
 
     /usr/bin/python3 scripts/bench/bench_vs_yade.py [--steps 20000] [--warmup 2000] [--reps 3]
@@ -183,7 +183,7 @@ def main():
     tiles = (1, 2) if args.quick else (1, 2, 4)
     runs = {key: [] for key in ("yade1", "yade2", "healdem1", "healdem2", "lammps1", "lammps2")}
     runs |= {f"effects:{name}": [] for name in EFFECT_SETS} | {f"tile:{tile}": [] for tile in tiles}
-    # The engine review's cases (doc/performance.md, run of 2026-12-16), on 1 and 2
+    # The engine review's cases (doc/benchmarks/log.md, run of 2026-12-16), on 1 and 2
     # threads: particle indices shuffled, at N = 1728 and tiled 4^3 (1.1e5); the tiled packing in
     # its file order; a rebuild every 10 steps; another process busy on one core.
     big = 2 if args.quick else 4

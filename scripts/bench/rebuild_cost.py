@@ -9,8 +9,8 @@ the median over rounds.
 
 A tree is a source folder with build/python built in it (this one: .). Both figures come from one
 process because this VM runs a process at one of two speeds, about 1.35x apart in every part of
-a step alike and kept for the process' life (performance.md, run (e)): a step and a rebuild timed
-in different processes may be timed at different speeds.
+a step alike and kept for the process' life (doc/benchmarks/log.md, run (e)): a step and a
+rebuild timed in different processes may be timed at different speeds.
 """
 import argparse
 import json

@@ -64,12 +64,20 @@ add_custom_target(healdem_py ALL
   COMMAND ${CMAKE_COMMAND} -E copy_if_different ${HEALDEM_PY_SOURCES} ${HEALDEM_PY_BUILD_DIR}
   DEPENDS ${HEALDEM_PY_SOURCES}
   COMMENT "Assembling the healdem Python package in ${HEALDEM_PY_BUILD_DIR}")
+add_custom_target(healdem_build_info ALL
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${CMAKE_CURRENT_SOURCE_DIR} -DOUT=${HEALDEM_PY_BUILD_DIR}/_build.py
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/BuildInfo.cmake
+  DEPENDS healdem_py
+  COMMENT "Recording the source's commit in ${HEALDEM_PY_BUILD_DIR}/_build.py")
 
 set(HEALDEM_PYTHON_INSTALL_DIR
   "lib/python${Python_VERSION_MAJOR}.${Python_VERSION_MINOR}/dist-packages"
   CACHE STRING "Install folder of the healdem package, relative to CMAKE_INSTALL_PREFIX")
 install(TARGETS _healdem LIBRARY DESTINATION ${HEALDEM_PYTHON_INSTALL_DIR}/healdem)
-install(FILES ${HEALDEM_PY_SOURCES} DESTINATION ${HEALDEM_PYTHON_INSTALL_DIR}/healdem)
+install(FILES ${HEALDEM_PY_SOURCES} ${HEALDEM_PY_BUILD_DIR}/_build.py DESTINATION ${HEALDEM_PYTHON_INSTALL_DIR}/healdem)
+# The `healdem` command beside `python3 -m healdem`, for Debian's interpreter.
+configure_file(py/healdem_command.in ${CMAKE_BINARY_DIR}/healdem @ONLY)
+install(PROGRAMS ${CMAKE_BINARY_DIR}/healdem DESTINATION bin)
 
 option(HEALDEM_TESTS "Build the C++ tests" ON)
 if(HEALDEM_TESTS)

@@ -28,6 +28,13 @@ def _add_params(parser, cls, skip=()):
                             metavar=f.name.upper(), help=f"{f.metadata.get('doc', '')} (default: {f.default})")
 
 
+def _add_run_options(parser):
+    parser.add_argument("--threads", type=int, default=1, metavar="T",
+                        help="threads (the result is the same for any count) (default: 1)")
+    parser.add_argument("--checkpoint-s", type=float, default=300, metavar="S",
+                        help="wall-clock seconds between checkpoints, 0: at every check (default: 300)")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python3 -m healdem", description="healdem: self-healing tablets "
                                      "(Herbst & Luding 2008). Units: mm, mg, µs; stress and pressure 1e9 Pa.")
@@ -36,21 +43,17 @@ def main(argv=None) -> int:
                          description="Prepare a tablet in DIR: DIR/tablet.hdem, one state per stage, DIR/stages.csv. "
                                      "Rerunning the same command resumes.")
     pre.add_argument("--out", required=True, metavar="DIR", help="the tablet folder")
-    pre.add_argument("--threads", type=int, default=1, help="threads (the result is the same for any count)")
-    pre.add_argument("--checkpoint-s", type=float, default=300, help="wall-clock seconds between checkpoints")
+    _add_run_options(pre)
     _add_params(pre, TabletParams)
     com = sub.add_parser("compress", help="compress a tablet (unconfined, uni-axial), with or without healing",
                          description="Compress the tablet of DIR into the results folder RUN (params.json, "
                                      "series.csv, summary.json, stress_strain.png). Rerunning resumes.")
     com.add_argument("--tablet", required=True, metavar="DIR", help="a tablet folder written by prepare")
     com.add_argument("--out", required=True, metavar="RUN", help="the results folder")
-    com.add_argument("--threads", type=int, default=1, help="threads (the result is the same for any count)")
-    com.add_argument("--checkpoint-s", type=float, default=300, help="wall-clock seconds between checkpoints")
+    _add_run_options(com)
     _add_params(com, CompressionParams)
     args = vars(parser.parse_args(argv))
     command = args.pop("command")
-    if args["threads"] < 1:
-        parser.error(f"--threads {args['threads']} is invalid: must be >= 1")
     started = time.monotonic()
     try:
         if command == "prepare":
@@ -66,8 +69,8 @@ def main(argv=None) -> int:
             print(f"healdem compress: {out}: sigma_max/sigma0 = {s['sigma_max_over_sigma0']:.5g} at strain "
                   f"{s['strain_at_peak']:.4f}, elastic slope {s['elastic_slope']:.4g}, xi_max = {s['xi_max']:.3f}, "
                   f"{s['healing_events']} healing events, {s['steps']} steps in {s['wall_clock_s']:.0f} s")
-    except (ValueError, RuntimeError, TypeError) as e:
-        print(f"healdem {command}: error: {e}", file=sys.stderr)
+    except (ValueError, RuntimeError, TypeError, OSError) as e:
+        print(f"healdem {command}: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"healdem {command}: interrupted; rerun the same command to resume from the last checkpoint",

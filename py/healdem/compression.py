@@ -24,8 +24,8 @@ import numpy as np
 from . import _healdem as hd
 from . import measure
 from .io import atomic_path
-from .results import load_results, version, write_results
-from .tablet import P, load_tablet, need
+from .results import check_writable, is_results, load_results, read_json, version, write_results
+from .tablet import P, load_tablet, need, need_types, run_options, tablet_identity
 
 HEALING = ("none", "local", "preemptive")
 
@@ -46,6 +46,7 @@ class CompressionParams:
     fit_fraction: float = P(0.4, "the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak")
 
     def __post_init__(self):
+        need_types(self)
         need(self, self.healing in HEALING, "healing", " or ".join(HEALING))
         for name in ("tau_cos", "a_cos", "strain"):
             need(self, math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name, "> 0")
@@ -84,8 +85,12 @@ def setup(s: hd.Scene, p: CompressionParams, tablet: dict) -> dict:
 
 def record(s: hd.Scene, ref: dict) -> dict:
     """One row of the series: the state of the step's force evaluation."""
+    # Every length from the walls' positions when the step's forces were computed (the instant of
+    # the stresses), not after they moved.
     xm, xp = s.wall("x-"), s.wall("x+")
     lx = xp.load_position - xm.load_position
+    ly = s.wall("y+").load_position - s.wall("y-").load_position
+    lz = s.wall("z+").load_position - s.wall("z-").load_position
     sigma = measure.wall_stress(s, "x-", "x+")
     c_all, _, _ = measure.coordination(s)
     h = _healing(s)
@@ -93,8 +98,8 @@ def record(s: hd.Scene, ref: dict) -> dict:
     return {"t": s.time - s.dt - ref["t0"], "step": s.step, "strain": (ref["L0"] - lx) / ref["L0"], "stress": sigma,
             "stress_over_sigma0": sigma / ref["sigma0"], "stress_y": measure.wall_stress(s, "y-", "y+"),
             "stress_z": measure.wall_stress(s, "z-", "z+"), "kinetic_energy": measure.kinetic_energy(s),
-            "coordination": c_all, "volume_fraction": measure.volume_fraction(s), "x_minus": xm.load_position,
-            "x_plus": xp.load_position, "lx": lx, "ly": s.box_length(1), "lz": s.box_length(2),
+            "coordination": c_all, "volume_fraction": float(np.sum(4 / 3 * np.pi * s.radius**3) / (lx * ly * lz)),
+            "x_minus": xm.load_position, "x_plus": xp.load_position, "lx": lx, "ly": ly, "lz": lz,
             "contacts": s.n_contacts, "healing_events": h.events if h else 0,
             "detections": h.detections if h else 0, "healed_particles": int(s.healed.sum()),
             "healed_one": fractions["one"], "healed_two": fractions["two"]}
@@ -115,62 +120,171 @@ def summarize(series, p: CompressionParams, ref: dict) -> dict:
         "sigma0": ref["sigma0"], "L0": ref["L0"]}
 
 
-def figure(series, title):
+CASES = {"none": "no healing", "local": "local healing", "preemptive": "pre-emptive healing"}
+
+
+def title(p: CompressionParams, n: int) -> str:
+    """The run as the command line names it, with its parameters and their units."""
+    words = [f"N = {n}", f"τcos = {p.tau_cos:g} µs", f"healing {p.healing}"]
+    if p.healing == "local":
+        rate = "every step" if p.tau_d == 0 else f"τD = {p.tau_d:g} µs"
+        words.append(f"α = {p.alpha:g}, {rate}, kSH = {p.k_sh:g} mg/µs²")
+    elif p.healing == "preemptive":
+        words.append(f"kSH = {p.k_sh:g} mg/µs²")
+    return ", ".join(words)
+
+
+def figure(series, summary, p: CompressionParams, n: int):
+    """σ/σ0 against ε, the peak marked, σ0 and the run's parameters in the title."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(5, 3.6))
-    ax.plot(series["strain"], series["stress_over_sigma0"], lw=1.2)
-    ax.set_xlabel("strain ε")
-    ax.set_ylabel("axial stress σ/σ0")
-    ax.set_title(title, fontsize=9)
+    fig, ax = plt.subplots(figsize=(5.4, 3.8))
+    ax.plot(series["strain"], series["stress_over_sigma0"], lw=1.2, label=CASES[p.healing])
+    eps, peak = summary["strain_at_peak"], summary["sigma_max_over_sigma0"]
+    ax.plot([eps], [peak], "o", ms=5, label=f"peak σmax/σ0 = {peak:.4g} at ε = {eps:.4f}")
+    ax.set_xlabel("strain ε [-]")
+    ax.set_ylabel(f"axial stress σ/σ0 [-] (σ0 = k2/a0 = {summary['sigma0']:g} GPa)")
+    ax.set_title(title(p, n), fontsize=8)
+    ax.set_xlim(left=0)
     ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
     fig.tight_layout()
     return fig
 
 
+def _check_is_tablet(s, ref, p: CompressionParams):
+    """What the compression can reach and resolve, refused before anything is written."""
+    reachable = 2 * p.a_cos / ref["L0"]  # the cosine motion's furthest point: each wall in by a_cos
+    if p.strain >= reachable:
+        raise ValueError(f"strain = {p.strain:g} is invalid: the cosine motion of amplitude a_cos = {p.a_cos:g} mm "
+                         f"reaches at most 2 a_cos / L0 = {reachable:.4g} on this tablet (L0 = {ref['L0']:.4g} mm); "
+                         "give a smaller strain or a larger a_cos")
+    ts = s.time_step()
+    if s.dt > ts["dt_stable"]:
+        raise ValueError(f"dt = {s.dt:g} µs is invalid: above this tablet's stability bound {ts['dt_stable']:.4g} µs "
+                         f"(set by {ts['stiffest']}); give dt <= {ts['dt_recommended']:.3g} µs (the recommended), "
+                         "or 0 for the tablet's own")
+    s.start()  # what else the run would refuse (the healing engine's parameters, the walls)
+
+
+def _run_info(work: pathlib.Path):
+    info_path = work / "progress.json"
+    return read_json(info_path) if info_path.exists() else None
+
+
 def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s: float = 300, **params):
     """Compress the tablet in folder `tablet` into the results folder `out` (resumed from
-    `<out>.partial/` if a run was interrupted); returns (series DataFrame, summary dict)."""
+    `<out>.partial/` if a run was interrupted); returns (series DataFrame, summary dict with the
+    run's parameters under 'params'), the same whether it ran now or was done before.
+
+    Everything is checked before the first byte is written (parameters, the tablet, what the
+    motion can reach, dt, the folders); a results folder or partial run made from another tablet
+    or with other parameters is refused, never reported or continued."""
     import pandas as pd
 
     p = CompressionParams(**params)
+    run_options(threads, checkpoint_s)
     out = pathlib.Path(out)
-    if (out / "summary.json").exists():
-        series, summary = load_results(out)
-        if summary["params"]["compression"] == dataclasses.asdict(p):
-            return series, summary
-        raise ValueError(f"{out} holds a compression with other parameters; give another --out")
-    s, tablet_params = load_tablet(tablet)
     work = out.with_name(out.name + ".partial")
-    work.mkdir(parents=True, exist_ok=True)
-    state_path, rows_path, info_path = work / "checkpoint.hdem", work / "rows.csv", work / "progress.json"
-    if info_path.exists():
-        info = json.loads(info_path.read_text())
-        if info["params"] != dataclasses.asdict(p):
-            raise ValueError(f"{work} holds an interrupted compression with other parameters; remove it or "
-                             "give the same parameters to resume it")
-    else:
-        info = None
+    s, tablet_params = load_tablet(tablet)
+    ident = tablet_identity(tablet)
+    mine = dataclasses.asdict(p)
+    if is_results(out):
+        series, summary = load_results(out)
+        theirs = summary["params"]
+        if theirs.get("compression") != mine:
+            raise ValueError(f"{out} holds a compression with other parameters; give another --out")
+        if theirs.get("tablet_sha256") is None:
+            raise ValueError(f"{out} holds a compression that does not record its tablet's content (an older "
+                             "healdem's): it cannot be told apart from one of another tablet; give another --out")
+        if theirs.get("tablet_sha256") != ident["sha256"]:
+            raise ValueError(f"{out} holds a compression of another tablet ({theirs.get('tablet_folder')}, "
+                             f"tablet.hdem SHA-256 {str(theirs.get('tablet_sha256'))[:12]}...), not of {ident['folder']}; "
+                             "give another --out")
+        return series, summary
+    check_writable(out)
+    check_writable(work, ours=lambda d: (d / "progress.json").exists(), what="partial run folder")
+    ref = setup(s, p, tablet_params)
+    _check_is_tablet(s, ref, p)
+    state_path, rows_path = work / "checkpoint.hdem", work / "rows.csv"
+    info = _run_info(work)
+    if info is not None and (info["params"] != mine or info.get("tablet_sha256") != ident["sha256"]):
+        what = "other parameters" if info["params"] != mine else f"another tablet ({info.get('tablet_folder')})"
+        raise ValueError(f"{work} holds an interrupted compression with {what}; remove it or give the same "
+                         "tablet and parameters to resume it")
+    log = []
+
+    def say(line):
+        log.append(f"{time.strftime('%Y-%m-%d %H:%M:%S')} {line}")
+
     if info is not None and state_path.exists():
         s = hd.Scene.load(str(state_path))
         rows = [r for r in pd.read_csv(rows_path, float_precision="round_trip").to_dict("records")
                 if r["step"] <= s.step]  # rows of the state's steps (a kill may leave newer ones)
         ref = info["ref"]
+        log = info.get("log", [])
+        say(f"resumed at step {s.step - ref['step0']}, strain {rows[-1]['strain'] if rows else 0:.5f}")
     else:
-        ref = setup(s, p, tablet_params)
         rows = []
-        info = {"params": dataclasses.asdict(p), "ref": ref, "wall_clock_s": 0.0}
+        info = {"params": mine, "tablet_sha256": ident["sha256"], "tablet_folder": ident["folder"], "ref": ref,
+                "wall_clock_s": 0.0, "finished": False}
+        say(f"started: {title(p, s.n)}; tablet {ident['folder']} (SHA-256 {ident['sha256'][:12]}...); "
+            f"healdem {version()}, {threads} thread(s)")
+    info["log"] = log
+
+    def checkpoint():
+        work.mkdir(parents=True, exist_ok=True)
+        # The rows first: a kill between the two writes leaves rows beyond the state, which a
+        # resume drops, never a state beyond the rows.
+        with atomic_path(rows_path) as tmp:
+            pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")
+        s.save(str(state_path))
+        with atomic_path(work / "progress.json") as tmp:
+            tmp.write_text(json.dumps(info, indent=2) + "\n")
+
+    if not info["finished"]:
+        _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint)
+        say(f"ended at strain {rows[-1]['strain']:.5f}, step {s.step - ref['step0']}, "
+            f"{info['wall_clock_s']:.0f} s of wall clock in all")
+        info["finished"] = True
+        checkpoint()  # the run is kept before anything is made of it
+    series = pd.DataFrame(rows)
+    summary = summarize(series, p, ref)
+    steps = s.step - ref["step0"]
+    summary.update(steps=steps, wall_clock_s=info["wall_clock_s"], version=version(), n=s.n,
+                   ms_per_step=1e3 * info["wall_clock_s"] / max(steps, 1))
+    if not math.isfinite(summary["elastic_slope"]):
+        say(f"warning: no elastic slope: {summary['elastic_fit_points']} records below "
+            f"{p.fit_fraction:g} of the peak strain (at least 3 are needed); give a smaller record_every")
+    fig = None
+    try:  # a figure can never cost the run
+        fig = figure(series, summary, p, s.n)
+    except Exception as e:  # noqa: BLE001
+        say(f"warning: stress_strain.png not drawn: {type(e).__name__}: {e}")
+    params = {"compression": mine, "tablet": tablet_params, "tablet_folder": ident["folder"],
+              "tablet_sha256": ident["sha256"], "threads": threads}
+    write_results(out, params, series, summary, fig, log="\n".join(log) + "\n")
+    shutil.rmtree(work, ignore_errors=True)
+    return load_results(out)
+
+
+def _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint):
+    """Step until the first record at ε >= p.strain (or the walls' turning point, which the
+    reachable-strain check keeps beyond it), checkpointing every checkpoint_s."""
     s.log = None
     s.threads = threads
     start_step = s.step
+    turn = ref["t0"] + p.tau_cos / 2
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=p.strain, desc=f"compress ({p.healing})", mininterval=2.0,
+        resumed = f" (resumed at ε = {rows[-1]['strain']:.4f})" if rows else ""
+        bar = tqdm(total=p.strain, desc=f"compress ({p.healing}){resumed}", mininterval=2.0,
+                   initial=max(0.0, min(rows[-1]["strain"], p.strain)) if rows else 0.0,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| ε = {n:.4f}/{total} [{elapsed}<{remaining}{postfix}]")
     clock = {"saved": time.monotonic(), "start": time.monotonic()}
 
@@ -185,14 +299,8 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         if now - clock["saved"] >= checkpoint_s:
             info["wall_clock_s"] += now - clock["saved"]
             clock["saved"] = now
-            # The rows first: a kill between the two writes leaves rows beyond the state, which a
-            # resume drops, never a state beyond the rows.
-            with atomic_path(rows_path) as tmp:
-                pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")
-            s.save(str(state_path))
-            with atomic_path(info_path) as tmp:
-                tmp.write_text(json.dumps(info, indent=2) + "\n")
-        return row["strain"] >= p.strain
+            checkpoint()
+        return row["strain"] >= p.strain or s.time >= turn
 
     try:
         s.run(until=check, check_every=p.record_every, progress=False)
@@ -200,15 +308,3 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         if bar is not None:
             bar.close()
     info["wall_clock_s"] += time.monotonic() - clock["saved"]
-    series = pd.DataFrame(rows)
-    summary = summarize(series, p, ref)
-    steps = s.step - ref["step0"]
-    summary.update(steps=steps, wall_clock_s=info["wall_clock_s"], version=version(), n=s.n,
-                   ms_per_step=1e3 * info["wall_clock_s"] / max(steps, 1))
-    title = (f"N = {s.n}, τcos = {p.tau_cos:g}, healing {p.healing}"
-             + (f" (α = {p.alpha:g}, 1/τD = {1 / p.tau_d:g}, kSH = {p.k_sh:g})" if p.healing == "local" else ""))
-    params = {"compression": dataclasses.asdict(p), "tablet": tablet_params, "tablet_folder": str(tablet),
-              "threads": threads}
-    write_results(out, params, series, summary, figure(series, title))
-    shutil.rmtree(work, ignore_errors=True)
-    return series, summary

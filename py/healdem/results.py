@@ -1,60 +1,115 @@
-"""Results folders: params.json, series.csv (one row per record), summary.json and
+"""Results folders: params.json, series.csv (one row per record), summary.json, log.txt and
 stress_strain.png, written into a temporary folder and renamed into place, so that a results
 folder on disk is always complete. ``load_results(path)`` reads one back."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import pathlib
 import shutil
-import subprocess
+import tempfile
 
 SUMMARY_KEYS = ("sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events", "steps",
                 "wall_clock_s", "version")
 
 
 def version() -> str:
-    """The code version: `git describe` of the source tree this package came from, when there is
-    one (a build tree), else the package version."""
+    """The engine's version: the package version and the commit its build was made from
+    (`git describe`, recorded by the build in _build.py; 'unknown' for a source without git)."""
     from . import __version__
 
-    here = pathlib.Path(__file__).resolve()
-    for root in here.parents:
-        if (root / ".git").exists() or (root / "CMakeLists.txt").exists():
-            try:
-                out = subprocess.run(["git", "-C", str(root), "describe", "--always", "--dirty", "--tags"],
-                                     capture_output=True, text=True, timeout=10)
-                if out.returncode == 0 and out.stdout.strip():
-                    return f"{__version__}+{out.stdout.strip()}"
-            except (OSError, subprocess.SubprocessError):
-                pass
-            break
-    return __version__
+    try:
+        from ._build import COMMIT
+    except ImportError:  # the sources run without a build (never the installed package)
+        COMMIT = "unknown"
+    return f"{__version__}+{COMMIT}"
 
 
-def write_results(path, params: dict, series, summary: dict, figure=None) -> pathlib.Path:
-    """Write a results folder atomically: everything into `<path>.tmp.<pid>`, then one rename.
-    `series` is a pandas DataFrame, `figure` a matplotlib Figure (saved as stress_strain.png)."""
+def is_results(path) -> bool:
+    """Whether `path` is a complete results folder (healdem's: summary.json and series.csv)."""
+    path = pathlib.Path(path)
+    return (path / "summary.json").is_file() and (path / "series.csv").is_file()
+
+
+def check_writable(path, ours=is_results, what="results folder"):
+    """Refuse, before anything is written, an `out` healdem may not write: a file, a non-empty
+    folder that `ours(path)` does not recognise as what healdem writes there (a user's folder, a
+    tablet given as a results folder), or a place that cannot be created. A ValueError naming the
+    path and why."""
+    path = pathlib.Path(path)
+    if path.exists() and not path.is_dir():
+        raise ValueError(f"{what} {path}: it is a file, not a folder; give another --out")
+    if path.is_dir() and any(path.iterdir()) and not ours(path):
+        raise ValueError(f"{what} {path} is not empty and holds no {what} of healdem's: healdem never deletes "
+                         "what it did not write; give an empty or a new folder")
+    parent = next((q for q in [path, *path.parents] if q.exists()), None)
+    if parent is None or not parent.is_dir():
+        raise ValueError(f"{what} {path}: {parent} is not a folder, so it cannot be created")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {path}: {parent} is not writable")
+
+
+def _json(data) -> str:
+    """Strict JSON: a NaN or infinity (no value, e.g. an elastic slope with too few points) is null."""
+    def clean(x):
+        if isinstance(x, float) and not math.isfinite(x):
+            return None
+        if isinstance(x, dict):
+            return {k: clean(v) for k, v in x.items()}
+        if isinstance(x, (list, tuple)):
+            return [clean(v) for v in x]
+        return x
+
+    return json.dumps(clean(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
+
+
+def write_results(path, params: dict, series, summary: dict, figure=None, log: str = "") -> pathlib.Path:
+    """Write a results folder atomically: everything into a fresh temporary folder beside it, then
+    one rename. `series` is a pandas DataFrame, `figure` a matplotlib Figure (saved as
+    stress_strain.png), `log` the run's log (log.txt). A folder already at `path` is replaced only
+    if it is empty or a results folder (check_writable)."""
     path = pathlib.Path(path)
     missing = [k for k in SUMMARY_KEYS if k not in summary]
     if missing:
         raise ValueError(f"summary lacks {missing}")
-    tmp = path.with_name(f"{path.name}.tmp.{os.getpid()}")
-    shutil.rmtree(tmp, ignore_errors=True)
-    tmp.mkdir(parents=True)
+    check_writable(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:
-        (tmp / "params.json").write_text(json.dumps(params, indent=2, sort_keys=True) + "\n")
+        (tmp / "params.json").write_text(_json(params))
         series.to_csv(tmp / "series.csv", index=False, float_format="%.17g")
-        (tmp / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+        (tmp / "summary.json").write_text(_json(summary))
+        (tmp / "log.txt").write_text(log)
         if figure is not None:
             figure.savefig(tmp / "stress_strain.png", dpi=120)
+        os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes 0700; results are ordinary folders
         if path.exists():
-            shutil.rmtree(path)
-        os.replace(tmp, path)
+            old = path.with_name(f".{path.name}.old.{os.getpid()}")
+            os.replace(path, old)
+            os.replace(tmp, path)
+            shutil.rmtree(old)
+        else:
+            os.replace(tmp, path)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return path
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+def read_json(path) -> dict:
+    """A JSON file healdem wrote; a ValueError naming the file if it is unreadable or corrupt."""
+    path = pathlib.Path(path)
+    try:
+        return json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+        raise ValueError(f"{path} is unreadable or corrupt ({e}); remove it or the folder holding it") from None
 
 
 def load_results(path):
@@ -66,6 +121,6 @@ def load_results(path):
     for name in ("series.csv", "summary.json", "params.json"):
         if not (path / name).is_file():
             raise ValueError(f"{path} is not a results folder: it has no {name}")
-    summary = json.loads((path / "summary.json").read_text())
-    summary["params"] = json.loads((path / "params.json").read_text())
+    summary = read_json(path / "summary.json")
+    summary["params"] = read_json(path / "params.json")
     return pd.read_csv(path / "series.csv", float_precision="round_trip"), summary

@@ -18,7 +18,7 @@ Every number is a parameter (`TabletParams`, the paper's values as defaults). Ea
 (`stages.csv`). The state is saved after every stage (`<stage>.hdem`) and every `checkpoint_s`
 seconds of wall-clock inside a stage (`checkpoint_<stage>.hdem`); calling `prepare` again on the
 same folder resumes from the last save and ends with the tablet an uninterrupted run gives, bit
-for bit. Choices the paper leaves open are parameters, documented in doc/tablet.md.
+for bit. Choices the paper leaves open are parameters, documented in doc/protocol.md.
 """
 from __future__ import annotations
 
@@ -33,6 +33,7 @@ import numpy as np
 from . import _healdem as hd
 from . import measure
 from .io import atomic_path
+from .results import check_writable, read_json, version
 
 CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoints)
 
@@ -46,6 +47,33 @@ def need(params, ok, name, rule):
     """A parameter check: a ValueError naming the field, its value and what it must be."""
     if not ok:
         raise ValueError(f"{name} = {getattr(params, name)!r} is invalid: must be {rule}")
+
+
+def _real(x) -> bool:
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool)
+
+
+def _integer(x) -> bool:
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool)
+
+
+def need_types(params):
+    """Every field of a parameter dataclass of its declared type (float: any real number, int: an
+    integer, str: a string), before its value is checked: `k_sh="5"` names k_sh."""
+    kinds = {"float": (_real, "a number"), "int": (_integer, "an integer"),
+             "str": (lambda x: isinstance(x, str), "a string")}
+    for f in dataclasses.fields(params):
+        ok, rule = kinds[f.type if isinstance(f.type, str) else f.type.__name__]
+        need(params, ok(getattr(params, f.name)), f.name, rule)
+
+
+def run_options(threads, checkpoint_s):
+    """The checks of the options that do not change a result: threads [-], checkpoint_s [s]."""
+    if not _integer(threads) or threads < 1:
+        raise ValueError(f"threads = {threads!r} is invalid: must be an integer >= 1")
+    if not _real(checkpoint_s) or not checkpoint_s >= 0 or math.isinf(checkpoint_s):
+        raise ValueError(f"checkpoint_s = {checkpoint_s!r} is invalid: must be >= 0 s of wall clock "
+                         "(0: a checkpoint at every check)")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -89,10 +117,12 @@ class TabletParams:
     records: int = P(2000, "rows of each stage's time series (at most about)")
 
     def __post_init__(self):
-        need(self, isinstance(self.n, int) and self.n >= 2, "n", "an integer >= 2")
-        need(self, isinstance(self.seed, int), "seed", "an integer")
-        need(self, 0 < self.radius_min < self.radius_mean < self.radius_max, "radius_mean",
-             f"between radius_min = {self.radius_min} and radius_max = {self.radius_max} mm")
+        need_types(self)
+        need(self, _integer(self.n) and self.n >= 2, "n", "an integer >= 2")
+        need(self, _integer(self.seed), "seed", "an integer")
+        need(self, self.radius_min > 0, "radius_min", "> 0 mm")
+        need(self, self.radius_min < self.radius_mean, "radius_min", f"< radius_mean = {self.radius_mean} mm")
+        need(self, self.radius_max > self.radius_mean, "radius_max", f"> radius_mean = {self.radius_mean} mm")
         need(self, self.radius_std >= 0, "radius_std", ">= 0 mm")
         need(self, self.lattice_gap > 0, "lattice_gap", "> 0 (the lattice must leave every particle free)")
         for name in ("velocity_std", "kt", "gamma_n", "gamma_t", "gamma_b", "gamma_br", "mu", "kc_ratio",
@@ -211,31 +241,34 @@ def _write_json(path, data):
         tmp.write_text(json.dumps(data, indent=2) + "\n")
 
 
-def _version():
-    from . import __version__
-
-    return __version__
+def _is_tablet_folder(d: pathlib.Path) -> bool:
+    """A folder `prepare` wrote (its params.json holds preparation parameters)."""
+    try:
+        return "params" in json.loads((d / "params.json").read_text()) and not (d / "summary.json").exists()
+    except (OSError, ValueError):
+        return False
 
 
 class _Folder:
     """The preparation's folder: params.json, progress.json (what is done, the stage under way),
-    the stage states, the checkpoints, stages.csv and the time series."""
+    the stage states, the checkpoints, stages.csv, the time series and log.txt."""
 
     def __init__(self, out, params):
         self.dir = pathlib.Path(out)
-        self.dir.mkdir(parents=True, exist_ok=True)
+        check_writable(self.dir, ours=_is_tablet_folder, what="tablet folder")
         mine = dataclasses.asdict(params)
         path = self.dir / "params.json"
         if path.exists():
-            theirs = json.loads(path.read_text())["params"]
+            theirs = read_json(path)["params"]
             if theirs != mine:
                 diff = {k: (theirs.get(k), v) for k, v in mine.items() if theirs.get(k) != v}
                 raise ValueError(f"{self.dir} holds a preparation with other parameters (theirs, these): {diff}; "
                                  "give another --out or the same parameters to resume it")
-        else:
-            _write_json(path, {"params": mine, "version": _version()})
+        self.dir.mkdir(parents=True, exist_ok=True)
+        if not path.exists():
+            _write_json(path, {"params": mine, "version": version()})
         self.progress_path = self.dir / "progress.json"
-        self.progress = (json.loads(self.progress_path.read_text()) if self.progress_path.exists()
+        self.progress = (read_json(self.progress_path) if self.progress_path.exists()
                          else {"done": [], "current": None})
 
     def state(self, name):
@@ -246,6 +279,14 @@ class _Folder:
 
     def save_progress(self):
         _write_json(self.progress_path, self.progress)
+
+    def log(self, line, echo=False):
+        """One line of log.txt (appended: every session of a preparation), printed if `echo`."""
+        stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+        with open(self.dir / "log.txt", "a") as f:
+            f.write(f"{stamp} {line}\n")
+        if echo:
+            print(line, flush=True)
 
     def write_stages(self):
         import pandas as pd
@@ -305,13 +346,23 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
     """Prepare (or resume preparing) a tablet in the folder `out`; returns stages.csv as a DataFrame.
 
     n, seed and every field of TabletParams (by keyword) set the preparation; threads [-] and
-    checkpoint_s [s of wall-clock between checkpoints] do not change the result."""
+    checkpoint_s [s of wall-clock between checkpoints] do not change the result. Everything is
+    checked before the first byte is written: a refused call leaves nothing behind."""
     import pandas as pd
 
     p = TabletParams(n=n, seed=seed, **params)
+    run_options(threads, checkpoint_s)
+    _probe(p)
     folder = _Folder(out, p)
     done = folder.progress["done"]
-    if folder.state("tablet").exists() and len(done) == len(STAGES):
+    if len(done) == len(STAGES):
+        if not folder.state("tablet").exists():  # a kill between the last stage and the tablet's save
+            last = folder.state(STAGES[-1].name)
+            if not last.exists():
+                raise ValueError(f"{folder.dir}: the preparation is done but tablet.hdem and {last.name} are both "
+                                 "missing: nothing to make the tablet from; prepare it again in a new folder")
+            hd.Scene.load(str(last)).save(str(folder.state("tablet")))
+            folder.log(f"tablet.hdem made again from {last.name}")
         return pd.DataFrame(done, columns=STAGE_COLUMNS)
     s = None
     for k, stage in enumerate(STAGES):
@@ -320,6 +371,8 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
         current = folder.progress["current"]
         if current is not None and current["stage"] == stage.name and folder.checkpoint(stage.name).exists():
             s = hd.Scene.load(str(folder.checkpoint(stage.name)))  # resume inside the stage
+            folder.log(f"{stage.name}: resumed at t = {s.time:.6g} µs (step {s.step}) from its checkpoint",
+                       echo=progress)
         else:
             if s is None:
                 s = hd.Scene.load(str(folder.state(STAGES[k - 1].name))) if k else initial_scene(p)
@@ -327,6 +380,7 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
             current = {"stage": stage.name, "start_step": s.step, "start_time": s.time, "wall_clock_s": 0.0}
             folder.progress["current"] = current
             folder.save_progress()
+            folder.log(f"{stage.name}: started at t = {s.time:.6g} µs ({stage.what}); healdem {version()}")
         s.log = None
         s.threads = threads
         ended = _run_stage(s, stage, p, folder, current, progress, checkpoint_s)
@@ -346,12 +400,83 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
         folder.save_progress()
         folder.write_stages()
         folder.checkpoint(stage.name).unlink(missing_ok=True)
-        if progress:
-            print(f"{stage.name}: ended by {ended} at t = {s.time:.4g} µs: nu = {m['volume_fraction']:.4f}, "
-                  f"C = {m['coordination']:.3f}, box {m['lx']:.4f} x {m['ly']:.4f} x {m['lz']:.4f} mm, "
-                  f"{steps} steps in {current['wall_clock_s']:.0f} s", flush=True)
+        folder.log(f"{stage.name}: ended by {ended} at t = {s.time:.4g} µs: nu = {m['volume_fraction']:.4f}, "
+                   f"C = {m['coordination']:.3f}, box {m['lx']:.4f} x {m['ly']:.4f} x {m['lz']:.4f} mm, "
+                   f"{steps} steps in {current['wall_clock_s']:.0f} s", echo=progress)
     s.save(str(folder.state("tablet")))
+    try:  # a figure can never cost the tablet
+        stages_figure(folder.dir, folder.dir / "stages.png")
+    except Exception as e:  # noqa: BLE001
+        folder.log(f"warning: stages.png not drawn: {type(e).__name__}: {e}", echo=True)
     return pd.DataFrame(done, columns=STAGE_COLUMNS)
+
+
+def _probe(p: TabletParams):
+    """Every stage's setup applied to a scratch scene and started (no step): the materials, the
+    walls' settings and dt against each stage's stiffest branch, refused before anything is
+    written."""
+    s = initial_scene(p)
+    s.log = None
+    for stage in STAGES:
+        stage.setup(s, p)
+        s.start()
+
+
+def read_series(folder, stage):
+    """A stage's time series (series_<stage>.csv or .csv.gz), a pandas DataFrame."""
+    import pandas as pd
+
+    folder = pathlib.Path(folder)
+    for name in (f"series_{stage}.csv", f"series_{stage}.csv.gz"):
+        if (folder / name).exists():
+            return pd.read_csv(folder / name)
+    raise ValueError(f"{folder} has no series for stage {stage}")
+
+
+def stages_figure(folder, out, stages=None):
+    """The paper's Figs. 2 and 3 kind: kinetic energy and coordination number against the time
+    since the start of the first stage drawn (log axes), one line per stage (default: all that
+    have a series). Writes the PNG `out` atomically; returns the matplotlib Figure."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    folder = pathlib.Path(folder)
+    names = stages or [st.name for st in STAGES if any(folder.glob(f"series_{st.name}.csv*"))]
+    data = pd.concat([read_series(folder, name).assign(stage=name) for name in names])
+    t0 = data["t"].iloc[0]
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 3.4))
+    for stage, d in data.groupby("stage", sort=False):
+        t = d["t"] - t0
+        ax1.loglog(t, d["ekin_trans"] + d["ekin_rot"], lw=1, label=stage)
+        ax2.semilogx(t, d["coordination"], lw=1, label=stage)
+    for ax in (ax1, ax2):
+        ax.set_xlabel("t since the start of the first stage drawn [µs]")
+        ax.grid(alpha=0.3, which="both")
+    ax1.set_ylabel("kinetic energy [mg mm²/µs²]")
+    ax2.set_ylabel("coordination (particle contacts)")
+    ax2.legend(fontsize=7)
+    fig.suptitle(f"tablet preparation: {folder.resolve().name}", fontsize=9)
+    fig.tight_layout()
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+    return fig
+
+
+def tablet_identity(folder) -> dict:
+    """What names a tablet in the results made from it: its folder (absolute), the SHA-256 of
+    its tablet.hdem and its N."""
+    import hashlib
+
+    d = pathlib.Path(folder).resolve()
+    h = hashlib.sha256()
+    with open(d / "tablet.hdem", "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return {"folder": str(d), "sha256": h.hexdigest()}
 
 
 def load_tablet(folder) -> tuple[hd.Scene, dict]:
@@ -364,8 +489,16 @@ def load_tablet(folder) -> tuple[hd.Scene, dict]:
         raise ValueError(f"{d} is not a tablet folder: it has no params.json (written by healdem prepare)")
     if not (d / "tablet.hdem").exists():
         raise ValueError(f"{d}: the preparation is not finished (no tablet.hdem); run prepare on it again to resume")
-    params = json.loads((d / "params.json").read_text())["params"]
+    params = read_json(d / "params.json").get("params")
+    if not isinstance(params, dict):
+        raise ValueError(f"{d / 'params.json'} holds no preparation parameters: {d} is not a tablet folder")
     s = hd.Scene.load(str(d / "tablet.hdem"))
     if len(s.walls) != 6:
         raise ValueError(f"{d / 'tablet.hdem'} is not a tablet: it has {len(s.walls)} walls, a tablet has six")
+    if s.n != params.get("n"):
+        raise ValueError(f"{d / 'tablet.hdem'} holds {s.n} particles but {d / 'params.json'} says n = "
+                         f"{params.get('n')}: the folder mixes two preparations")
+    if measure.touching_pairs(s).size == 0:
+        raise ValueError(f"{d / 'tablet.hdem'} is not a tablet: no particle touches another (C = 0), so it "
+                         "has no strength to measure")
     return s, params

@@ -3,7 +3,8 @@
 
     /usr/bin/python3 scripts/vtk_tablet_picture.py [--n 343] [--out out/vtk_tablet]
 
-ParaView: open <out>/vtk/series.pvd (particles: Glyph, sphere, scale by radius; colour by healed).
+ParaView: open <out>/vtk/series.pvd (particles: Glyph, sphere, scale by radius; colour by healed;
+the walls_<k>.vtp box: Representation Wireframe or colour by stress).
 """
 import argparse
 import pathlib
@@ -28,7 +29,8 @@ except ValueError:
 p = compression.CompressionParams(healing="local", tau_cos=32.0, strain=0.05)
 ref = compression.setup(s, p, params)
 s.log = None
-rec = vtk.VtkRecorder(out / "vtk", every=args.every)
+rec = vtk.VtkRecorder(out / "vtk", every=args.every, resume=False)
+rec.start(s)  # snapshot 0: the state the compression starts from
 state = {}
 
 
@@ -40,7 +42,7 @@ def until():
 
 s.run(until=until, check_every=1000)
 rec.snapshot(s)
-last = rec.entries[-2][2]
+last = rec.snapshots[-1]["files"]["particles"]
 part = vtk.read_vtp(out / "vtk" / last)
 
 import matplotlib  # noqa: E402
@@ -64,4 +66,4 @@ ax.set_box_aspect(np.ptp(x, axis=0))
 ax.set_title(f"{last}: N = {len(x)}, ε = {state['row']['strain']:.3f}, {healed.sum()} healed (red)", fontsize=9)
 with atomic_path(args.figure) as tmp:
     fig.savefig(tmp, dpi=110, format="png")
-print("figure", args.figure, "snapshots", len(rec.entries) // 2, "healed", int(healed.sum()))
+print("figure", args.figure, "snapshots", len(rec.snapshots), "healed", int(healed.sum()))

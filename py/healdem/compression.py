@@ -22,10 +22,10 @@ import time
 import numpy as np
 
 from . import _healdem as hd
-from . import measure
+from . import measure, parameters
 from .io import atomic_path
 from .results import check_writable, is_results, load_results, read_json, version, write_results
-from .tablet import P, load_tablet, need, need_types, run_options, tablet_identity
+from .tablet import P, T, load_tablet, need, need_types, run_options, tablet_identity
 
 HEALING = ("none", "local", "preemptive")
 
@@ -38,9 +38,9 @@ class CompressionParams:
     a_cos: float = P(0.04, "amplitude A_cos of each x wall [mm]")
     strain: float = P(0.05, "stop at this strain [-]")
     healing: str = P("none", "none, local (the HealingEngine) or preemptive (every kc = kSH)")
-    alpha: float = P(0.9, "detection sensitivity α [-]")
-    tau_d: float = P(0.004, "detection interval τD [µs] (1/τD = 250)")
-    k_sh: float = P(5.0, "healed adhesion kSH [mg/µs²]")
+    alpha: float = T("HealingEngine", "alpha", "detection sensitivity α [-]")
+    tau_d: float = T("HealingEngine", "tau_d", "detection interval τD [µs] (1/τD = 250)")
+    k_sh: float = T("HealingEngine", "k_sh", "healed adhesion kSH [mg/µs²]")
     dt: float = P(0.0, "time step [µs]; 0: the tablet's")
     record_every: int = P(1000, "steps between records")
     fit_fraction: float = P(0.4, "the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak")
@@ -76,8 +76,8 @@ def setup(s: hd.Scene, p: CompressionParams, tablet: dict) -> dict:
         s.wall(name).set_pressure(hd.Schedule.constant(ref["p0"]))
     if p.healing != "none":
         k = next(i for i, e in enumerate(s.engines) if isinstance(e, hd.InteractionLoop))
-        s.engines.insert(k + 1, hd.HealingEngine(alpha=p.alpha, tau_d=p.tau_d, k_sh=p.k_sh,
-                                                 preemptive=p.healing == "preemptive"))
+        s.engines.insert(k + 1, hd.HealingEngine(preemptive=p.healing == "preemptive", **{
+            n: getattr(p, n) for n in parameters.names("HealingEngine") if n != "preemptive"}))
     if p.dt:
         s.dt = p.dt
     return ref

@@ -15,6 +15,21 @@ def rows():
     return [dict(cls=cls, **field) for cls in CLASSES for field in getattr(_healdem, cls)._fields]
 
 
+def field(cls: str, name: str) -> dict:
+    """The field table's row of parameter `name` of class `cls`, its default as a Python value."""
+    import ast
+
+    for f in getattr(_healdem, cls)._fields:
+        if f["name"] == name:
+            return {**f, "value": ast.literal_eval(f["default"])}
+    raise KeyError(f"{cls} has no parameter {name!r}")
+
+
+def names(cls: str) -> tuple:
+    """The parameter names of class `cls`, in its table's order."""
+    return tuple(f["name"] for f in getattr(_healdem, cls)._fields)
+
+
 def table():
     """The parameters as a pandas DataFrame (one row each)."""
     import pandas as pd

@@ -31,7 +31,7 @@ import time
 import numpy as np
 
 from . import _healdem as hd
-from . import measure
+from . import measure, parameters
 from .io import atomic_path
 from .results import check_writable, read_json, version
 
@@ -41,6 +41,18 @@ CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoin
 def P(default, doc):
     """A parameter with its doc (shown by `python3 -m healdem ... --help`)."""
     return dataclasses.field(default=default, metadata={"doc": doc})
+
+
+def T(cls, name, doc=None):
+    """A parameter that is an engine's or material's (its field table, pkg/core/Fields.hpp, is
+    the one registration): the table's default, and its doc and unit unless `doc` is given."""
+    f = parameters.field(cls, name)
+    return P(f["value"], doc or (f"{f['doc']} [{f['unit']}]" if f["unit"] else f["doc"]))
+
+
+# HealMat's fields that the preparation sets itself, stage by stage; every other one is a
+# TabletParams field of the same name (tests/python/test_parameters.py checks it).
+SET_BY_STAGES = ("kc", "mu")
 
 
 def need(params, ok, name, rule):
@@ -88,15 +100,15 @@ class TabletParams:
     radius_max: float = P(0.0075, "upper cut-off of the radii [mm]")
     lattice_gap: float = P(0.1, "lattice pitch = 2 radius_max (1 + gap): nothing touches")
     velocity_std: float = P(0.005, "initial velocity, per component [mm/µs]")
-    density: float = P(2.0, "particle density ρ [mg/mm³] (Table 1, as the next six)")
-    k1: float = P(2.5, "virgin loading stiffness [mg/µs²]")
-    k2: float = P(5.0, "un/reloading stiffness [mg/µs²]")
-    kt: float = P(1.0, "tangential stiffness [mg/µs²]")
-    gamma_n: float = P(5e-5, "normal viscosity [mg/µs]")
-    gamma_t: float = P(1e-5, "tangential viscosity [mg/µs]")
-    phi_f: float = P(0.05, "plastic overlap φf [-]")
-    gamma_b: float = P(2e-4, "background damping γb [mg/µs]")
-    gamma_br: float = P(5e-5, "rotational background damping γbr [mg/µs]")
+    density: float = T("HealMat", "density", "particle density ρ [mg/mm³] (Table 1, as the next six)")
+    k1: float = T("HealMat", "k1", "virgin loading stiffness [mg/µs²]")
+    k2: float = T("HealMat", "k2", "un/reloading stiffness [mg/µs²]")
+    kt: float = T("HealMat", "kt", "tangential stiffness [mg/µs²]")
+    gamma_n: float = T("HealMat", "gamma_n", "normal viscosity [mg/µs]")
+    gamma_t: float = T("HealMat", "gamma_t", "tangential viscosity [mg/µs]")
+    phi_f: float = T("HealMat", "phi_f", "plastic overlap φf [-]")
+    gamma_b: float = T("BackgroundDamping", "gamma_b", "background damping γb [mg/µs]")
+    gamma_br: float = T("BackgroundDamping", "gamma_br", "rotational background damping γbr [mg/µs]")
     mu: float = P(1.0, "particle friction from step 2 on (0 in step 1)")
     kc_ratio: float = P(0.2, "kc/k2 of the particles from step 3 on (0 before)")
     kc_wall_ratio: float = P(20.0, "kc_wall/k2 of the x walls from step 2 on")
@@ -140,8 +152,9 @@ class TabletParams:
         return self.p0_ratio * self.ps
 
     def material(self, mu: float) -> hd.HealMat:
-        return hd.HealMat(density=self.density, k1=self.k1, k2=self.k2, kc=0.0, kt=self.kt, mu=mu,
-                          gamma_n=self.gamma_n, gamma_t=self.gamma_t, phi_f=self.phi_f)
+        """The particles' HealMat: every field from these parameters, kc = 0 (step 3 sets it)."""
+        own = {n: getattr(self, n) for n in parameters.names("HealMat") if n not in SET_BY_STAGES}
+        return hd.HealMat(**own, kc=0.0, mu=mu)
 
 
 @dataclasses.dataclass(frozen=True)
@@ -173,7 +186,7 @@ def initial_scene(p: TabletParams) -> hd.Scene:
     s.add_spheres(pos, radii, material=0, velocities=rng.normal(0, p.velocity_std, (p.n, 3)))
     s.set_box([0, 0, 0], [side * pitch] * 3)
     s.engines = [hd.ForceResetter(), hd.Collider(), hd.InteractionLoop(),
-                 hd.BackgroundDamping(gamma_b=p.gamma_b, gamma_br=p.gamma_br), hd.WallController(),
+                 hd.BackgroundDamping(**{n: getattr(p, n) for n in parameters.names("BackgroundDamping")}), hd.WallController(),
                  hd.NewtonIntegrator(), hd.Recorder()]
     s.dt = p.dt
     return s

@@ -65,3 +65,28 @@ def test_docstrings_carry_unit_range_and_type():
     doc = healdem.Collider.skin.__doc__
     assert "[mm]" in doc and ">= 0 (0: 0.2 x the mean radius" in doc and "(float)" in doc
     assert "[steps]" in healdem.Recorder.interval.__doc__
+
+
+def test_the_protocol_s_parameters_are_the_field_tables_own():
+    """TabletParams and CompressionParams take every material and engine parameter from the
+    field tables (one registration): each HealMat field the stages do not set, each
+    BackgroundDamping field and each HealingEngine field but `preemptive` is a field of the
+    same name with the table's default, so a field added in C++ cannot silently keep its C++
+    default in tablets and compressions."""
+    import dataclasses
+
+    from healdem import compression, parameters, tablet
+
+    def defaults(cls):
+        return {f.name: f.default for f in dataclasses.fields(cls)}
+
+    tab, com = defaults(tablet.TabletParams), defaults(compression.CompressionParams)
+    for cls, params, skip in (("HealMat", tab, tablet.SET_BY_STAGES), ("BackgroundDamping", tab, ()),
+                              ("HealingEngine", com, ("preemptive",))):
+        for name in parameters.names(cls):
+            if name in skip:
+                continue
+            assert name in params, f"{cls}.{name} is not a parameter of the protocol"
+            assert params[name] == parameters.field(cls, name)["value"], f"{cls}.{name}"
+    mat = tablet.TabletParams(phi_f=0.07, k1=2.0).material(mu=0.3)
+    assert (mat.phi_f, mat.k1, mat.mu, mat.kc) == (0.07, 2.0, 0.3, 0.0)

@@ -28,10 +28,27 @@ Materials (``material_from_yade``; YADE in SI, healdem in mm, mg, µs, factors i
 Walls: YADE ``Wall`` bodies (utils.wall), thin ``Box`` bodies (utils.box, aabbWalls) and ``Facet``
 bodies (utils.facetBox) that lie in an axis-aligned plane become healdem's six walls (set_box):
 all six faces must be found, or none (then the scene has no walls, or a periodic cell if
-O.periodic with a diagonal cell). A wall's friction is tan(frictionAngle) of its material and
-its adhesion kc_wall the kc of a LudingMat (0 otherwise). Any other shape (clumps, cylinders,
-polyhedra, ...), non-dynamic spheres, a sheared cell or another material type is refused with
-a message naming the body.
+O.periodic with a diagonal cell). Any other shape (clumps, cylinders, polyhedra, ...),
+non-dynamic spheres, a sheared cell or another material type is refused with a message naming
+the body.
+
+A wall's constants are those YADE's Ip2 gives its contacts with the spheres: friction
+mu = tan(min(frictionAngle of the sphere material, of the wall's)) (Ip2_LudingMat_LudingMat_
+LudingPhys and Ip2_FrictMat_FrictMat_FrictPhys alike), adhesion kc = YADE's ``reduced(kc_sphere,
+kc_wall)`` = 2 / (1/kc_sphere + 1/kc_wall), a term dropped for a zero kc (so 2 kc_wall for a sphere
+kc of 0: YADE's formula, not healdem's harmonic mean), when both are LudingMat, else 0. healdem's
+wall has one mu and kc for all particles: spheres of materials that give different values are
+refused. YADE never uses that kc on a wall: a wall has no radius, so Ip2 sets δ* = PhiF 2 a·0/(a+0)
+kp/(kp-k1) = 0 and Law2_ScGeom_LudingPhys_Basic runs the contact as a linear spring of the mixed
+kp (no plasticity, no adhesion), where healdem's wall contact follows the paper's law with
+a12 = 2a, the particle's k1, k2, kt, φf and γ (YADE mixes the wall material's into them too).
+
+Overlaps: a sphere may overlap a wall (either side alike) by up to δ* = k2/(k2-k1) φf 2a of its
+healdem material, what healdem itself accepts of a virgin sphere-wall contact in a configuration
+placed by hand; deeper ones are refused naming the sphere and the wall, unless
+``adopt_overlaps=True``, which accepts any overlap with the centre inside the box and gives the
+engine list InteractionLoop(adopt_overlaps=True) (such contacts start loaded to min(δ, δ*), and so
+do particle pairs deeper than their δ*, which a run refuses otherwise).
 
 What ``to_yade`` writes (SI): ``b.state.pos`` [m], ``b.shape.radius`` [m], ``b.state.vel`` [m/s]
 (healdem's leapfrog half-step velocity), ``b.state.angVel`` [1/s], ``b.shape.color`` (HEALED_COLOR
@@ -128,14 +145,17 @@ def _plane(b, centre):
     return axis, side, float(coord)
 
 
-def from_yade(O, engines: bool = True, gamma_b: float = 0.0, gamma_br: float = 0.0, use_yade_dt: bool = False):
+def from_yade(O, engines: bool = True, gamma_b: float = 0.0, gamma_br: float = 0.0, use_yade_dt: bool = False,
+              adopt_overlaps: bool = False):
     """A healdem Scene (mm, mg, µs) from YADE's O.bodies (SI): spheres with positions, radii,
     velocities and angular velocities, materials and walls mapped as this module's doc says.
 
     ``engines``: give the scene the standard engine list (ForceResetter, Collider,
     InteractionLoop, BackgroundDamping if ``gamma_b`` or ``gamma_br`` > 0 [mg/µs], WallController
     with walls, NewtonIntegrator). ``use_yade_dt``: take O.dt [s] as the time step (else healdem's
-    recommendation, scene.time_step()). Refuses what healdem cannot represent, naming the body.
+    recommendation, scene.time_step()). ``adopt_overlaps``: accept spheres overlapping a wall
+    by more than δ* and give the InteractionLoop adopt_overlaps=True (the module doc). Refuses
+    what healdem cannot represent, naming the body.
     """
     bodies = _bodies(O)
     spheres, walls = [], []
@@ -175,15 +195,46 @@ def from_yade(O, engines: bool = True, gamma_b: float = 0.0, gamma_br: float = 0
         raise ValueError("from_yade: spheres of different materials are interleaved in O.bodies; healdem keeps "
                          "particle k = k-th sphere, so give each material's spheres consecutive ids")
     scene.angvel[:] = units.from_si(np.array([tuple(b.state.angVel) for b in spheres]), "angular_velocity")
-    _walls_from_yade(scene, O, walls, pos.mean(axis=0), pos, radius)
+    _walls_from_yade(scene, O, walls, spheres, pos, radius, adopt_overlaps)
     if use_yade_dt:
         scene.dt = units.from_si(O.dt, "time")
     if engines:
-        scene.engines = default_engines(scene, gamma_b, gamma_br)
+        scene.engines = default_engines(scene, gamma_b, gamma_br, adopt_overlaps)
     return scene
 
 
-def _walls_from_yade(scene, O, walls, centre, pos, radius):
+def yade_reduced(a: float, b: float) -> float:
+    """YADE's Ip2_LudingMat_LudingMat_LudingPhys::reduced(a, b): 2 / (1/a + 1/b), a zero term
+    dropped (so 2 b when a is 0), 0 when both are 0; computed in YADE's order of operations."""
+    r = (1 / a if a else 0.0) + (1 / b if b else 0.0)
+    r = 1 / r if r else 0.0
+    return 2.0 * r
+
+
+def _wall_constants(b, sphere_mats):
+    """(mu, kc [N/m]) YADE's Ip2 gives the contacts of wall body ``b`` with spheres of
+    ``sphere_mats``; refused if those materials give different values (healdem's wall has one)."""
+    wm = b.material
+    values = {}
+    for m in sphere_mats:
+        if hasattr(wm, "frictionAngle") and hasattr(m, "frictionAngle"):
+            mu = math.tan(min(m.frictionAngle, wm.frictionAngle))
+        else:
+            mu = 0.0
+        luding = type(wm).__name__ == "LudingMat" and type(m).__name__ == "LudingMat"
+        kc = yade_reduced(m.kc, wm.kc) if luding else 0.0
+        values.setdefault((mu, kc), []).append(m.label or str(m.id))
+    if len(values) > 1:
+        found = "; ".join(f"mu = {mu:.6g}, kc = {kc:.6g} N/m with material {', '.join(names)}"
+                          for (mu, kc), names in values.items())
+        raise ValueError(f"body {b.id} (a wall): YADE's Ip2 gives its contacts different constants with the spheres' "
+                         f"materials ({found}); a healdem wall has one mu and kc for every particle: give the spheres "
+                         "materials of one friction angle and kc, or import without walls")
+    return next(iter(values))
+
+
+def _walls_from_yade(scene, O, walls, spheres, pos, radius, adopt_overlaps=False):
+    centre = pos.mean(axis=0)
     planes = {}
     for b in walls:
         axis, side, coord = _plane(b, centre)
@@ -205,24 +256,47 @@ def _walls_from_yade(scene, O, walls, centre, pos, radius):
     if missing:
         raise ValueError(f"walls found on {len(planes)} faces, missing {', '.join(missing)}: healdem's walls are the six "
                          "faces of a box (set_box); give all six or none")
-    lo = [planes[(a, -1)][0] for a in range(3)]
-    hi = [planes[(a, 1)][0] for a in range(3)]
-    outside = (pos - radius[:, None] < np.array(lo) - 1e-12).any(axis=1) | (pos + radius[:, None] > np.array(hi)).any(axis=1)
-    if outside.any():
-        k = int(np.flatnonzero(outside)[0])
-        raise ValueError(f"sphere {k} (centre {pos[k].tolist()} m) crosses the walls [{lo}, {hi}] m")
-    scene.set_box(units.from_si(np.array(lo), "length").tolist(), units.from_si(np.array(hi), "length").tolist())
+    lo = np.array([planes[(a, -1)][0] for a in range(3)])
+    hi = np.array([planes[(a, 1)][0] for a in range(3)])
+    # What healdem accepts of a virgin sphere-wall overlap placed by hand (InteractionLoop's check):
+    # delta* = k2/(k2 - k1) phi_f a12 with a12 = 2a (a wall is a sphere of infinite radius), the
+    # particle's material; both sides alike.
+    mats = scene.materials
+    ratio = np.array([mats[m].k2 / (mats[m].k2 - mats[m].k1) * mats[m].phi_f * 2 for m in range(len(mats))])
+    dstar = ratio[np.asarray(scene.material)] * radius
+    for a in range(3):
+        for side, gap in ((-1, pos[:, a] - lo[a]), (1, hi[a] - pos[:, a])):
+            name = f"{'xyz'[a]}{'-+'[side > 0]}"
+            delta = radius - gap
+            beyond = np.flatnonzero(gap <= 0)
+            if beyond.size:
+                k = int(beyond[0])
+                raise ValueError(f"sphere {k} (body {spheres[k].id}, centre {pos[k].tolist()} m) has its centre on or "
+                                 f"beyond wall {name} at {planes[(a, side)][0]} m: outside the box [{lo.tolist()}, "
+                                 f"{hi.tolist()}] m")
+            deep = np.flatnonzero(delta > dstar * (1 + 1e-12)) if not adopt_overlaps else np.array([], dtype=int)
+            if deep.size:
+                k = int(deep[np.argmax((delta / dstar)[deep])])
+                raise ValueError(f"sphere {k} (body {spheres[k].id}, centre {pos[k].tolist()} m, radius {radius[k]} m) "
+                                 f"overlaps wall {name} by {delta[k]:.6g} m > delta* = {dstar[k]:.6g} m (k2/(k2-k1) "
+                                 "phi_f 2a), more than healdem accepts of a contact without history: move it inside, "
+                                 "or from_yade(..., adopt_overlaps=True) to start it loaded to delta*")
+    scene.set_box(units.from_si(lo, "length").tolist(), units.from_si(hi, "length").tolist())
+    sphere_mats = list({(b.material.id if b.material.id >= 0 else repr(b.material.dict())): b.material
+                        for b in spheres}.values())
     for wall in scene.walls:
         b = planes[(wall.axis, wall.side)][1]
         if _shape(b) == "Box":
             b.healdem_wall = (wall.axis, wall.side)  # to_yade moves this box with the wall
-        wall.mu = math.tan(b.material.frictionAngle) if hasattr(b.material, "frictionAngle") else 0.0
-        wall.kc = units.from_si(b.material.kc, "stiffness") if type(b.material).__name__ == "LudingMat" else 0.0
+        mu, kc = _wall_constants(b, sphere_mats)
+        wall.mu = mu
+        wall.kc = units.from_si(kc, "stiffness")
 
 
-def default_engines(scene, gamma_b: float = 0.0, gamma_br: float = 0.0):
-    """The standard engine list for ``scene`` (walls: WallController)."""
-    engines = [hd.ForceResetter(), hd.Collider(), hd.InteractionLoop()]
+def default_engines(scene, gamma_b: float = 0.0, gamma_br: float = 0.0, adopt_overlaps: bool = False):
+    """The standard engine list for ``scene`` (walls: WallController; ``adopt_overlaps``: the
+    InteractionLoop's)."""
+    engines = [hd.ForceResetter(), hd.Collider(), hd.InteractionLoop(adopt_overlaps=adopt_overlaps)]
     if gamma_b > 0 or gamma_br > 0:
         engines.append(hd.BackgroundDamping(gamma_b=gamma_b, gamma_br=gamma_br))
     if scene.walls:

@@ -43,10 +43,21 @@ ax.set_ylabel("σ/σ0")
 ax.set_title(f"makeCloud sample, N = {scene.n}, local healing", fontsize=9)
 ax2 = ax.twinx()
 ax2.plot(plot.data["strain"], plot.data["healed"], color="C3", lw=0.8)
-ax2.set_ylabel("healed particles", color="C3")
+ax2.set_ylabel(f"healed particles (of N = {scene.n})", color="C3")
+# Both axes start at zero, so their zeros are one line: σ/σ0 up to its maximum, the healed count
+# up to N (every particle healed), and the x axis at ε = 0. Were σ/σ0 ever negative (tension),
+# both axes would start below zero in the same proportion, so that the zeros still align.
+# The right axis has no grid of its own.
+top = 1.05 * max(max(plot.data["stress"]), 0) or 1.0
+bottom = min(min(plot.data["stress"]), 0)
+ax.set_xlim(left=0)
+ax.set_ylim(bottom, top)
+ax2.set_ylim(scene.n * bottom / top, scene.n)
+ax2.grid(False)
 fig.tight_layout()
 fig.savefig(os.path.join(args.out, "stress_strain.png"), dpi=110)
+axes = "stress_axis=%g,%g healed_axis=%g,%g" % (*ax.get_ylim(), *ax2.get_ylim())
 hy.to_yade(scene, O)  # the final state into O.bodies: positions, radii, colours, b.kc, b.healed
 healed = sum(b.healed for b in hy.spheres_of(O))
-print("HEALDEM_PACK_COMPRESS n=%d steps=%d sigma_max/sigma0=%.6g healed=%d strain=%.4f"
-      % (n, scene.step, max(plot.data["stress"]), healed, rows[-1]["strain"]))
+print("HEALDEM_PACK_COMPRESS n=%d steps=%d sigma_max/sigma0=%.6g healed=%d strain=%.4f %s"
+      % (n, scene.step, max(plot.data["stress"]), healed, rows[-1]["strain"], axes))

@@ -26,6 +26,11 @@ def test_makecloud_sample_compressed_with_healing(tmp_path):
     assert float(fields["strain"]) >= 0.01                # ran to the final strain
     assert float(fields["sigma_max/sigma0"]) > 0          # the sample carried load
     assert (tmp_path / "o" / "stress_strain.png").stat().st_size > 0
+    # the twin-axis figure: both axes start at zero (their zeros on one line), the healed one ends at N
+    stress_lo, stress_hi = map(float, fields["stress_axis"].split(","))
+    healed_lo, healed_hi = map(float, fields["healed_axis"].split(","))
+    assert stress_lo == 0 and healed_lo == 0 and healed_hi == 27
+    assert stress_hi >= float(fields["sigma_max/sigma0"]) > 0
     data = (tmp_path / "o" / "series.txt").read_text().splitlines()
     assert data[0].startswith("#") and len(data) > 3      # yade.plot's data saved
 

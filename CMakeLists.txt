@@ -19,13 +19,14 @@ add_compile_options(-ffp-contract=off)
 # in three loops (one thread, cross entries, block). InteractionLoop.cpp sits at GCC's default
 # limit on how much inlining may grow a translation unit (inline-unit-growth=40; 45 already inlines
 # all of it), so unrelated changes moved calls out of line (10-13 % of a 2-thread step,
-# doc/performance.md run of 2026-12-17 (a)). 200 leaves a wide margin.
+# doc/benchmarks/log.md, run of 2026-12-17 (a)). 200 leaves a wide margin.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(--param=inline-unit-growth=200)
 endif()
 # healdem is built on the machine that runs it (scripts/setup.sh), so it may use all of that
-# machine's instructions (AVX2/FMA: about 8 % faster contact loops, doc/performance.md). Turn off
-# to build a binary for other machines.
+# machine's instructions (AVX2: 1-2 % over an x86-64-v3 build in the last measurement,
+# doc/benchmarks/log.md run of 2026-12-17 (b); no FMA, contraction is off). Turn off to build a
+# binary for other machines.
 option(HEALDEM_NATIVE "Compile for this machine's CPU (-march=native)" ON)
 if(HEALDEM_NATIVE)
   add_compile_options(-march=native)

@@ -8,8 +8,9 @@ prepared here; with --stored, the paper-size one of scripts/data/tablet_1728/.
 
 What it trades for speed (the embedded default, about 5 minutes on 2 cores): N = 216 instead of
 1728, a shortened relaxation (t0 = 2.5, tr1 = 10, tr2 = tr3 = 2.5 µs instead of 12.5, 200, 50,
-50) and a faster compression (τcos = 32 instead of 320). doc/validation.md sets its gains beside
-the paper-size run's.
+50) and a faster compression (τcos = 32 instead of 320, A_cos = 0.04 mm on a tablet half as long:
+ε_cos = 2 A_cos/L0 = 1.41 against the paper's 0.706, a strain rate 20 times the paper's).
+doc/validation.md sets its gains beside the paper-size run's.
 
     /usr/bin/python3 scripts/self_healing_demo.py [--out out/self_healing] [--threads 1]
                                                   [--n 216] [--tau-cos 32]

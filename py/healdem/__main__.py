@@ -51,6 +51,8 @@ def main(argv=None) -> int:
     com.add_argument("--tablet", required=True, metavar="DIR", help="a tablet folder written by prepare")
     com.add_argument("--out", required=True, metavar="RUN", help="the results folder")
     _add_run_options(com)
+    com.add_argument("--vtk", dest="vtk_every", type=int, default=0, metavar="EVERY",
+                     help="VTK snapshots (ParaView) every EVERY steps into RUN/vtk/, 0: none (default: 0)")
     _add_params(com, CompressionParams)
     args = vars(parser.parse_args(argv))
     command = args.pop("command")
@@ -73,7 +75,7 @@ def main(argv=None) -> int:
         print(f"healdem {command}: error: {' '.join(str(e).split())}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"healdem {command}: interrupted; rerun the same command to resume from the last checkpoint",
+        print(f"healdem {command}: interrupted; rerun the same command to resume",
               file=sys.stderr)
         return 130
     return 0

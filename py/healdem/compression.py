@@ -25,6 +25,7 @@ from . import _healdem as hd
 from . import measure, parameters
 from .io import atomic_path
 from .results import check_writable, is_results, load_results, read_json, version, write_results
+from . import tablet as tablet_module
 from .tablet import P, T, load_tablet, need, need_types, run_options, tablet_identity
 
 HEALING = ("none", "local", "preemptive")
@@ -175,10 +176,15 @@ def _run_info(work: pathlib.Path):
     return read_json(info_path) if info_path.exists() else None
 
 
-def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s: float = 300, **params):
+def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s: float = 300, vtk_every: int = 0,
+             **params):
     """Compress the tablet in folder `tablet` into the results folder `out` (resumed from
     `<out>.partial/` if a run was interrupted); returns (series DataFrame, summary dict with the
     run's parameters under 'params'), the same whether it ran now or was done before.
+
+    threads [-], checkpoint_s [s of wall clock; 0: at every record] and vtk_every [steps; 0: none;
+    VTK snapshots in <out>/vtk/, healdem.vtk] do not change the result. Ctrl-C (KeyboardInterrupt)
+    keeps everything up to the record it stopped at.
 
     Everything is checked before the first byte is written (parameters, the tablet, what the
     motion can reach, dt, the folders); a results folder or partial run made from another tablet
@@ -187,6 +193,8 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
 
     p = CompressionParams(**params)
     run_options(threads, checkpoint_s)
+    if not tablet_module._integer(vtk_every) or vtk_every < 0:
+        raise ValueError(f"vtk_every = {vtk_every!r} is invalid: must be an integer >= 0 steps (0: no snapshots)")
     out = pathlib.Path(out)
     work = out.with_name(out.name + ".partial")
     s, tablet_params = load_tablet(tablet)
@@ -245,8 +253,28 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         with atomic_path(work / "progress.json") as tmp:
             tmp.write_text(json.dumps(info, indent=2) + "\n")
 
+    vtk = None
+    if vtk_every:
+        from .vtk import VtkRecorder
+
+        vtk = VtkRecorder(work / "vtk", every=vtk_every)
     if not info["finished"]:
-        _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint)
+        if vtk is not None and not rows:
+            work.mkdir(parents=True, exist_ok=True)
+            vtk.start(s)  # the initial state
+        try:
+            _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint, vtk)
+        except KeyboardInterrupt:
+            # Ctrl-C stops the run at a record boundary (Python sees signals only in the until
+            # callback): the state is that record's; the row taken now is the one the callback
+            # would have taken, so the resumed run is the uninterrupted one.
+            if not rows or rows[-1]["step"] != s.step:
+                rows.append(record(s, ref))
+            say(f"interrupted at strain {rows[-1]['strain']:.5f}")
+            checkpoint()
+            raise
+        if vtk is not None:
+            vtk.snapshot(s)
         say(f"ended at strain {rows[-1]['strain']:.5f}, step {s.step - ref['step0']}, "
             f"{info['wall_clock_s']:.0f} s of wall clock in all")
         info["finished"] = True
@@ -266,12 +294,13 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         say(f"warning: stress_strain.png not drawn: {type(e).__name__}: {e}")
     params = {"compression": mine, "tablet": tablet_params, "tablet_folder": ident["folder"],
               "tablet_sha256": ident["sha256"], "threads": threads}
-    write_results(out, params, series, summary, fig, log="\n".join(log) + "\n")
+    write_results(out, params, series, summary, fig, log="\n".join(log) + "\n",
+                  folders=[work / "vtk"] if (work / "vtk").is_dir() else [])
     shutil.rmtree(work, ignore_errors=True)
     return load_results(out)
 
 
-def _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint):
+def _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint, vtk=None):
     """Step until the first record at ε >= p.strain (or the walls' turning point, which the
     reachable-strain check keeps beyond it), checkpointing every checkpoint_s."""
     s.log = None
@@ -291,6 +320,8 @@ def _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint):
     def check():
         row = record(s, ref)
         rows.append(row)
+        if vtk is not None:
+            vtk(s)
         now = time.monotonic()
         if bar is not None:
             bar.set_postfix_str(f"σ/σ0 = {row['stress_over_sigma0']:.4g}, healed {row['healed_particles']}, "

@@ -64,10 +64,11 @@ def _json(data) -> str:
     return json.dumps(clean(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
 
 
-def write_results(path, params: dict, series, summary: dict, figure=None, log: str = "") -> pathlib.Path:
+def write_results(path, params: dict, series, summary: dict, figure=None, log: str = "", folders=()) -> pathlib.Path:
     """Write a results folder atomically: everything into a fresh temporary folder beside it, then
     one rename. `series` is a pandas DataFrame, `figure` a matplotlib Figure (saved as
-    stress_strain.png), `log` the run's log (log.txt). A folder already at `path` is replaced only
+    stress_strain.png), `log` the run's log (log.txt), `folders` moved into it (VTK snapshots). A
+    folder already at `path` is replaced only
     if it is empty or a results folder (check_writable)."""
     path = pathlib.Path(path)
     missing = [k for k in SUMMARY_KEYS if k not in summary]
@@ -83,6 +84,8 @@ def write_results(path, params: dict, series, summary: dict, figure=None, log: s
         (tmp / "log.txt").write_text(log)
         if figure is not None:
             figure.savefig(tmp / "stress_strain.png", dpi=120)
+        for folder in folders:
+            shutil.copytree(folder, tmp / pathlib.Path(folder).name)
         os.chmod(tmp, 0o777 & ~_umask())  # mkdtemp makes 0700; results are ordinary folders
         if path.exists():
             old = path.with_name(f".{path.name}.old.{os.getpid()}")

@@ -86,8 +86,50 @@ def test_an_interrupted_run_is_not_continued_with_another_tablet(tablets, tmp_pa
     assert (tmp_path / "run.partial" / "progress.json").exists()
     with pytest.raises(ValueError, match="another tablet"):
         compression.compress(b, out, **{**FAST, "strain": 0.03})
-    compression.compress(a, out, **{**FAST, "strain": 0.03})  # resumes
+    resumed, _ = compression.compress(a, out, **{**FAST, "strain": 0.03})  # resumes where Ctrl-C stopped it
     assert not (tmp_path / "run.partial").exists()
+    whole, _ = compression.compress(a, tmp_path / "whole", **{**FAST, "strain": 0.03})
+    assert resumed.equals(whole)
+
+
+def test_ctrl_c_keeps_the_run_up_to_where_it_stopped(tablets, tmp_path):
+    """An interruption with checkpoints far apart (the default 300 s) loses nothing: the state
+    and rows of the record it stopped at are saved on the way out."""
+    calls = [0]
+    real = compression.record
+
+    def record(s, ref):
+        calls[0] += 1
+        if calls[0] == 40:
+            raise KeyboardInterrupt
+        return real(s, ref)
+
+    compression.record = record
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            compression.compress(tablets[0], tmp_path / "run", **{**FAST, "strain": 0.03})
+    finally:
+        compression.record = real
+    import pandas as pd
+
+    kept = pd.read_csv(tmp_path / "run.partial" / "rows.csv")
+    assert len(kept) == 40 and "interrupted at strain" in json.loads(
+        (tmp_path / "run.partial" / "progress.json").read_text())["log"][-1]
+    resumed, _ = compression.compress(tablets[0], tmp_path / "run", **{**FAST, "strain": 0.03})
+    whole, _ = compression.compress(tablets[0], tmp_path / "whole", **{**FAST, "strain": 0.03})
+    assert resumed.equals(whole)
+
+
+def test_vtk_snapshots_of_a_compression_land_in_its_results_folder(tablets, tmp_path):
+    from healdem import vtk
+
+    series, _ = compression.compress(tablets[0], tmp_path / "run", vtk_every=2000, **FAST)
+    s, _ = tablet.load_tablet(tablets[0])
+    files = sorted((tmp_path / "run" / "vtk").glob("particles_*.vtp"))
+    steps = [int(vtk.read_vtp(f)["step"][0]) for f in files]
+    assert steps[0] == s.step  # the initial state
+    assert steps == sorted(steps) and len(steps) >= 3 and steps[-1] == series["step"].iloc[-1]
+    assert (tmp_path / "run" / "vtk" / "series.pvd").exists() and not (tmp_path / "run.partial").exists()
 
 
 def _interrupt(folder, out):

@@ -32,8 +32,9 @@ from ._healdem import (
     harmonic_mean,
 )
 from .lawtester import LawTester
-from . import compression, measure, parameters, results, tablet, units, vtk  # noqa: F401
+from . import compression, measure, parameters, results, sweep, tablet, units, vtk  # noqa: F401
 from .results import load_results
+from .sweep import load_sweep
 
 __version__ = "0.1.0"
 # YADE defines Collider, Engine, ForceResetter, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,

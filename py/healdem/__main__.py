@@ -54,8 +54,33 @@ def main(argv=None) -> int:
     com.add_argument("--vtk", dest="vtk_every", type=int, default=0, metavar="EVERY",
                      help="VTK snapshots (ParaView) every EVERY steps into RUN/vtk/, 0: none (default: 0)")
     _add_params(com, CompressionParams)
+    swp = sub.add_parser("sweep", help="a sweep: many compressions (and their tablets), on local cores or Dask",
+                         description="Run the compressions of a grid, zipped lists or a table of parameters (any "
+                                     "tablet or compression parameter, named as in params.json) into SWEEP: one "
+                                     "folder per run, SWEEP/sweep.csv one row per run. Rerunning resumes; added "
+                                     "values run only the new runs.")
+    swp.add_argument("--out", required=True, metavar="SWEEP", help="the sweep folder")
+    where = swp.add_mutually_exclusive_group(required=True)
+    where.add_argument("--tablet", metavar="DIR", help="an existing tablet folder for every run")
+    where.add_argument("--prepare", action="append", default=[], metavar="NAME=VALUE",
+                       help="a preparation parameter of the tablets (repeatable; seed, n, ... may also be in --grid)")
+    swp.add_argument("--grid", action="append", default=[], metavar="NAME=V1,V2,...",
+                     help="values of one parameter; every combination of the --grid's runs (repeatable)")
+    swp.add_argument("--zip", action="append", default=[], metavar="NAME=V1,V2,...",
+                     help="values taken position by position with the other --zip lists (repeatable)")
+    swp.add_argument("--table", metavar="CSV", help="a CSV file, one run per row, parameters as columns")
+    swp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                     help="a parameter fixed for every run (repeatable)")
+    swp.add_argument("--workers", type=int, default=None, metavar="N",
+                     help="local processes, one thread each (default: the cores)")
+    swp.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) instead of local "
+                     "processes (default: none)")
+    swp.add_argument("--checkpoint-s", type=float, default=300, metavar="S",
+                     help="wall-clock seconds between each run's checkpoints (default: 300)")
     args = vars(parser.parse_args(argv))
     command = args.pop("command")
+    if command == "sweep":
+        return _sweep(args)
     started = time.monotonic()
     try:
         if command == "prepare":
@@ -78,6 +103,43 @@ def main(argv=None) -> int:
         print(f"healdem {command}: interrupted; rerun the same command to resume",
               file=sys.stderr)
         return 130
+    return 0
+
+
+def _pairs(items, option, lists):
+    out = {}
+    for item in items:
+        name, eq, value = item.partition("=")
+        if not eq or not name:
+            raise ValueError(f"{option} {item!r} is invalid: must be NAME=VALUE{',VALUE...' if lists else ''}")
+        out[name.strip().replace("-", "_")] = [v for v in value.split(",")] if lists else value
+    return out
+
+
+def _sweep(args) -> int:
+    import pandas as pd
+
+    from . import sweep
+
+    try:
+        rows = None
+        if args["table"]:
+            rows = pd.read_csv(args["table"], dtype=str, keep_default_na=False).to_dict("records")
+        table = sweep.run(args["out"], tablet=args["tablet"],
+                          prepare=_pairs(args["prepare"], "--prepare", False) if args["prepare"] else None,
+                          grid=_pairs(args["grid"], "--grid", True), zipped=_pairs(args["zip"], "--zip", True),
+                          rows=rows, fixed=_pairs(args["set"], "--set", False), workers=args["workers"],
+                          scheduler=args["scheduler"], checkpoint_s=args["checkpoint_s"])
+    except sweep.SweepFailed as e:
+        print(f"healdem sweep: {e}", file=sys.stderr)
+        return 1
+    except (ValueError, RuntimeError, TypeError, OSError) as e:
+        print(f"healdem sweep: error: {' '.join(str(e).split())}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("healdem sweep: interrupted; rerun the same command to resume", file=sys.stderr)
+        return 130
+    print(f"healdem sweep: {len(table)} runs done, table in {args['out']}/sweep.csv")
     return 0
 
 

@@ -168,7 +168,9 @@ def _check_is_tablet(s, ref, p: CompressionParams):
         raise ValueError(f"dt = {s.dt:g} µs is invalid: above this tablet's stability bound {ts['dt_stable']:.4g} µs "
                          f"(set by {ts['stiffest']}); give dt <= {ts['dt_recommended']:.3g} µs (the recommended), "
                          "or 0 for the tablet's own")
+    log, s.log = s.log, None
     s.start()  # what else the run would refuse (the healing engine's parameters, the walls)
+    s.log = log
 
 
 def _run_info(work: pathlib.Path):
@@ -243,15 +245,22 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
             f"healdem {version()}, {threads} thread(s)")
     info["log"] = log
 
+    def save_info():
+        with atomic_path(work / "progress.json") as tmp:
+            tmp.write_text(json.dumps(info, indent=2) + "\n")
+
     def checkpoint():
-        work.mkdir(parents=True, exist_ok=True)
+        if not (work / "progress.json").exists():
+            # progress.json first: it marks the folder as this run's (a kill before the first
+            # state leaves a folder a resume recognises, and starts afresh from, as no state is in it)
+            work.mkdir(parents=True, exist_ok=True)
+            save_info()
         # The rows first: a kill between the two writes leaves rows beyond the state, which a
         # resume drops, never a state beyond the rows.
         with atomic_path(rows_path) as tmp:
             pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")
         s.save(str(state_path))
-        with atomic_path(work / "progress.json") as tmp:
-            tmp.write_text(json.dumps(info, indent=2) + "\n")
+        save_info()
 
     vtk = None
     if vtk_every:
@@ -260,7 +269,9 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         vtk = VtkRecorder(work / "vtk", every=vtk_every)
     if not info["finished"]:
         if vtk is not None and not rows:
-            work.mkdir(parents=True, exist_ok=True)
+            if not (work / "progress.json").exists():
+                work.mkdir(parents=True, exist_ok=True)
+                save_info()
             vtk.start(s)  # the initial state
         try:
             _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint, vtk)

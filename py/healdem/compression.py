@@ -13,7 +13,6 @@ again resumes it and gives the results of an uninterrupted run, bit for bit.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import pathlib
 import shutil
@@ -23,7 +22,7 @@ import numpy as np
 
 from . import _healdem as hd
 from . import measure, parameters
-from .io import atomic_path
+from .io import atomic_path, write_json
 from .results import check_writable, is_results, load_results, read_json, version, write_results
 from . import tablet as tablet_module
 from .tablet import P, T, load_tablet, need, need_types, run_options, tablet_identity
@@ -246,8 +245,7 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
     info["log"] = log
 
     def save_info():
-        with atomic_path(work / "progress.json") as tmp:
-            tmp.write_text(json.dumps(info, indent=2) + "\n")
+        write_json(work / "progress.json", info)
 
     def checkpoint():
         if not (work / "progress.json").exists():

@@ -4,11 +4,12 @@ folder on disk is always complete. ``load_results(path)`` reads one back."""
 from __future__ import annotations
 
 import json
-import math
 import os
 import pathlib
 import shutil
 import tempfile
+
+from .io import json_text
 
 SUMMARY_KEYS = ("sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events", "steps",
                 "wall_clock_s", "version")
@@ -50,20 +51,6 @@ def check_writable(path, ours=is_results, what="results folder"):
         raise ValueError(f"{what} {path}: {parent} is not writable")
 
 
-def _json(data) -> str:
-    """Strict JSON: a NaN or infinity (no value, e.g. an elastic slope with too few points) is null."""
-    def clean(x):
-        if isinstance(x, float) and not math.isfinite(x):
-            return None
-        if isinstance(x, dict):
-            return {k: clean(v) for k, v in x.items()}
-        if isinstance(x, (list, tuple)):
-            return [clean(v) for v in x]
-        return x
-
-    return json.dumps(clean(data), indent=2, sort_keys=True, allow_nan=False) + "\n"
-
-
 def write_results(path, params: dict, series, summary: dict, figure=None, log: str = "", folders=()) -> pathlib.Path:
     """Write a results folder atomically: everything into a fresh temporary folder beside it, then
     one rename. `series` is a pandas DataFrame, `figure` a matplotlib Figure (saved as
@@ -78,9 +65,9 @@ def write_results(path, params: dict, series, summary: dict, figure=None, log: s
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = pathlib.Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent))
     try:
-        (tmp / "params.json").write_text(_json(params))
+        (tmp / "params.json").write_text(json_text(params, sort_keys=True))
         series.to_csv(tmp / "series.csv", index=False, float_format="%.17g")
-        (tmp / "summary.json").write_text(_json(summary))
+        (tmp / "summary.json").write_text(json_text(summary, sort_keys=True))
         (tmp / "log.txt").write_text(log)
         if figure is not None:
             figure.savefig(tmp / "stress_strain.png", dpi=120)

@@ -37,8 +37,8 @@ import traceback
 
 from . import compression
 from . import tablet as _tablet
-from .io import atomic_path
-from .results import is_results, read_json
+from .io import atomic_path, write_json
+from .results import check_writable, is_results, read_json
 
 __all__ = ["expand", "plan", "run", "load_sweep", "SweepFailed"]
 
@@ -205,8 +205,7 @@ def _worker_init():
 def _status(folder, **status):
     folder = pathlib.Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
-    with atomic_path(folder / "status.json") as tmp:
-        tmp.write_text(json.dumps(status, indent=2, default=str) + "\n")
+    write_json(folder / "status.json", status)
     return status
 
 
@@ -289,6 +288,7 @@ def run(out, runs=None, tablet=None, prepare=None, grid=None, zipped=None, rows=
         raise ValueError(f"workers = {workers!r} is invalid: must be an integer >= 1")
     _tablet.run_options(1, checkpoint_s)
     plans = plan(out, runs, tablet, prepare)
+    check_writable(out, ours=lambda d: (d / "sweep.json").exists() or (d / ".lock").exists(), what="sweep folder")
     if tablet is not None:
         _tablet.load_tablet(tablet)  # a missing or unfinished tablet: refused before anything runs
     with _lock(out):
@@ -297,9 +297,8 @@ def run(out, runs=None, tablet=None, prepare=None, grid=None, zipped=None, rows=
 
 
 def _save_plan(out, plans):
-    with atomic_path(out / "sweep.json") as tmp:
-        tmp.write_text(json.dumps([{"folder": str(r.folder.relative_to(out)), "tablet": str(r.tablet),
-                                    "params": r.params} for r in plans], indent=2, default=str) + "\n")
+    write_json(out / "sweep.json", [{"folder": str(r.folder.relative_to(out)), "tablet": str(r.tablet),
+                                     "params": r.params} for r in plans])
 
 
 def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
@@ -447,7 +446,7 @@ def _expected_steps(r: Run) -> float:
 
 # ---- the table ----------------------------------------------------------------------------------
 
-def write_table(out, plans) -> "pandas.DataFrame":
+def write_table(out, plans):
     """SWEEP/sweep.csv from the runs' folders: parameters, summary, status, folder."""
     import pandas as pd
 
@@ -472,7 +471,7 @@ def write_table(out, plans) -> "pandas.DataFrame":
     return table
 
 
-def load_sweep(out) -> "pandas.DataFrame":
+def load_sweep(out):
     """SWEEP/sweep.csv as a pandas DataFrame (one row per run)."""
     import pandas as pd
 

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import _healdem as hd
 from . import measure, parameters
-from .io import atomic_path
+from .io import atomic_path, write_json
 from .results import check_writable, read_json, version
 
 CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoints)
@@ -249,11 +249,6 @@ STAGE_COLUMNS = ("stage", "ended_by", "volume_fraction", "coordination", "coordi
 
 # ---- running, saving, resuming --------------------------------------------------------------------
 
-def _write_json(path, data):
-    with atomic_path(path) as tmp:
-        tmp.write_text(json.dumps(data, indent=2) + "\n")
-
-
 def _is_tablet_folder(d: pathlib.Path) -> bool:
     """A folder `prepare` wrote (its params.json holds preparation parameters)."""
     try:
@@ -279,7 +274,7 @@ class _Folder:
                                  "give another --out or the same parameters to resume it")
         self.dir.mkdir(parents=True, exist_ok=True)
         if not path.exists():
-            _write_json(path, {"params": mine, "version": version()})
+            write_json(path, {"params": mine, "version": version()})
         self.progress_path = self.dir / "progress.json"
         self.progress = (read_json(self.progress_path) if self.progress_path.exists()
                          else {"done": [], "current": None})
@@ -291,7 +286,7 @@ class _Folder:
         return self.dir / f"checkpoint_{name}.hdem"
 
     def save_progress(self):
-        _write_json(self.progress_path, self.progress)
+        write_json(self.progress_path, self.progress)
 
     def log(self, line, echo=False):
         """One line of log.txt (appended: every session of a preparation), printed if `echo`."""

@@ -8,7 +8,6 @@ import subprocess
 import sys
 import time
 
-import pandas as pd
 import pytest
 
 import healdem
@@ -152,3 +151,10 @@ def test_the_table_round_trips_and_a_rerun_with_added_values_runs_only_those(tmp
     assert len(more) == 2 and (more["status"] == "done").all()
     assert all(f.stat().st_mtime_ns == t for f, t in stamp.items())
     assert len(list(tmp_path.glob("tablets/*"))) == 1
+
+
+def test_a_folder_of_someone_else_s_is_refused_as_sweep_folder(tmp_path):
+    (tmp_path / "thesis.tex").write_text("x")
+    with pytest.raises(ValueError, match="not empty"):
+        sweep.run(tmp_path, prepare=TINY, grid={"seed": [1]}, fixed=RUN, workers=1, progress=False)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis.tex"]

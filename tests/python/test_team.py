@@ -31,11 +31,13 @@ FAULTS = {
     "non_finite": ("s.pos[0] = [float('nan'), 0.03, 0.03]", "UnstableRunError", "non-finite"),
     "callback_raises": ("raise KeyError('from the callback')", "KeyError", "from the callback"),
     "radius_changed": ("s.radius[0] *= 1.5", "RuntimeError", "radii"),
+    "ctrl_c": ("os.kill(os.getpid(), signal.SIGINT)", "KeyboardInterrupt", ""),
 }
 
 CHILD = textwrap.dedent("""
     import sys
     sys.path[:0] = [{package!r}, {here!r}]  # the parent's healdem (this build's), its scenes
+    import os, signal
     import healdem, scenes
     s = scenes.lattice_in_box(4, velocity=0.001)
     s.engines = scenes.engines()
@@ -51,7 +53,7 @@ CHILD = textwrap.dedent("""
     try:
         s.run(100000, until=until, check_every=128)
         print("NO ERROR")
-    except Exception as e:
+    except BaseException as e:
         print("RAISED", type(e).__name__, str(e).replace(chr(10), " "))
     print("DROPS", s.crowded_drops)
     # The scene is whole and runs again (its threads were released).

@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 packages=(g++ make cmake libeigen3-dev pybind11-dev python3-dev python3-numpy python3-matplotlib
-          python3-pandas python3-pytest python3-tqdm python3-distributed libgtest-dev yade)
+          python3-pandas python3-pytest python3-tqdm python3-distributed libgtest-dev libxsimd-dev yade)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -8,6 +8,7 @@
 
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
+#include "LudingLanes.hpp"
 #include "ScGeom.hpp"
 #include "../core/FieldState.hpp"
 
@@ -164,6 +165,144 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
         }
         v.force[i] = fi;
         if (Fx::friction) v.torque[i] = qi;
+    }
+}
+
+// One thread, the pairs [0, n) a batch of lanes::kWidth touching pairs at a time: the touching
+// pairs listed first (the others' history dropped), then each batch's geometry and law in vector
+// registers (dem/LudingLanes.hpp: the scalar law's numbers, bit for bit), then the forces added
+// pair by pair in pair order, as blockSum adds them: the same sums in the same order.
+template <class Fx>
+struct Batch {
+    static constexpr std::size_t W = lanes::kWidth;
+    using B = lanes::Batch;
+    alignas(64) Real rx[W], ry[W], rz[W], ai[W], aj[W], kc[W], dm[W], ds[W], sl[W];
+    alignas(64) Real k1[W], kt[W], gn[W], gt[W], mu[W];
+    alignas(64) Real vix[W], viy[W], viz[W], vjx[W], vjy[W], vjz[W];
+    alignas(64) Real wix[W], wiy[W], wiz[W], wjx[W], wjy[W], wjz[W];
+    alignas(64) Real xix[W], xiy[W], xiz[W];
+    // results
+    alignas(64) Real fx[W], fy[W], fz[W], tix[W], tiy[W], tiz[W], tjx[W], tjy[W], tjz[W];
+    alignas(64) Real fn[W], delta[W], deltaDot[W];
+    std::size_t k[W];
+
+    static B at(const Real* a) { return B::load_aligned(a); }
+    static lanes::V3<B> at3(const Real* x, const Real* y, const Real* z) { return {at(x), at(y), at(z)}; }
+
+    // Lane l: pair k (touching), its constants and history.
+    HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, const Vector3r& rij) {
+        const Pair& pr = v.pairs[kk];
+        constexpr bool velocity = Fx::normalViscosity || Fx::friction;
+        k[l] = kk;
+        rx[l] = rij[0], ry[l] = rij[1], rz[l] = rij[2];
+        ai[l] = v.radius[pr.i], aj[l] = v.radius[pr.j];
+        const HealPhys& u = v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]];
+        k1[l] = u.k1, gn[l] = u.gamma_n;
+        if (Fx::friction) kt[l] = u.kt, gt[l] = u.gamma_t, mu[l] = u.mu;
+        ds[l] = v.deltaStar[kk], sl[l] = v.slope[kk];
+        kc[l] = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
+        dm[l] = v.deltaMax[kk];
+        if (velocity) {
+            const Vector3r &a = v.vel[pr.i], &b = v.vel[pr.j];
+            vix[l] = a[0], viy[l] = a[1], viz[l] = a[2], vjx[l] = b[0], vjy[l] = b[1], vjz[l] = b[2];
+        }
+        if (Fx::friction) {
+            const Vector3r &a = v.angVel[pr.i], &b = v.angVel[pr.j];
+            wix[l] = a[0], wiy[l] = a[1], wiz[l] = a[2], wjx[l] = b[0], wjy[l] = b[1], wjz[l] = b[2];
+            const Vector3r x = v.xi ? v.xi[kk] : Vector3r::Zero();
+            xix[l] = x[0], xiy[l] = x[1], xiz[l] = x[2];
+        }
+    }
+    // Lanes past `used` repeat lane 0 (their results are not read).
+    HEALDEM_INLINE void pad(std::size_t used) {
+        for (std::size_t l = used; l < W; ++l) {
+            Real* all[] = {rx, ry, rz, ai, aj, kc, dm, ds, sl, k1, kt, gn, gt, mu, vix, viy, viz, vjx, vjy, vjz,
+                           wix, wiy, wiz, wjx, wjy, wjz, xix, xiy, xiz};
+            for (Real* a : all) a[l] = a[0];
+        }
+    }
+    HEALDEM_INLINE void compute(Real dt) {
+        constexpr bool velocity = Fx::normalViscosity || Fx::friction;
+        lanes::Contact<B> c;
+        c.rij = at3(rx, ry, rz);
+        c.ai = at(ai), c.aj = at(aj);
+        if (velocity) c.vi = at3(vix, viy, viz), c.vj = at3(vjx, vjy, vjz);
+        if (Fx::friction) c.wi = at3(wix, wiy, wiz), c.wj = at3(wjx, wjy, wjz);
+        lanes::geometry<velocity, Fx::friction>(c);
+        c.k1 = at(k1), c.gammaN = at(gn), c.deltaStar = at(ds), c.slope = at(sl), c.kc = at(kc), c.deltaMax = at(dm);
+        lanes::normal<Fx>(c);
+        c.deltaMax.store_aligned(dm);
+        c.fn.store_aligned(fn);
+        c.delta.store_aligned(delta);
+        if (velocity) c.deltaDot.store_aligned(deltaDot);
+        lanes::V3<B> f = c.fn * c.normal;  // f = fn n (+ ft)
+        if (Fx::friction) {
+            c.kt = at(kt), c.gammaT = at(gt), c.mu = at(mu), c.xi = at3(xix, xiy, xiz);
+            lanes::tangential<Fx>(c, B(dt));
+            c.xi.x.store_aligned(xix), c.xi.y.store_aligned(xiy), c.xi.z.store_aligned(xiz);
+            f = f + c.ft;
+            const lanes::V3<B> nxft = lanes::cross(c.normal, c.ft);
+            const lanes::V3<B> ti = (-c.armI) * nxft, tj = (-c.armJ) * nxft;
+            ti.x.store_aligned(tix), ti.y.store_aligned(tiy), ti.z.store_aligned(tiz);
+            tj.x.store_aligned(tjx), tj.y.store_aligned(tjy), tj.z.store_aligned(tjz);
+        }
+        f.x.store_aligned(fx), f.y.store_aligned(fy), f.z.store_aligned(fz);
+    }
+};
+
+template <class Fx>
+void batchedSum(const PairView& v, std::size_t n) {
+    // One pass over the pairs: a touching pair (pairTouches and |r_ij| > 0, as pairForce decides)
+    // takes the next lane, the others drop their history; a full batch is computed and its forces
+    // added in pair order (particle i's force stays in registers over its run, as in blockSum).
+    Batch<Fx> b;
+    std::int32_t cur = -1;
+    Vector3r fi = Vector3r::Zero(), qi = Vector3r::Zero();
+    auto flush = [&](std::size_t used) {
+        b.pad(used);
+        b.compute(v.dt);
+        for (std::size_t l = 0; l < used; ++l) {
+            const std::size_t k = b.k[l];
+            const Pair& pr = v.pairs[k];
+            v.deltaMax[k] = b.dm[l];
+            if (v.snapshot) v.snapshot[k] = NormalSnapshot{b.fn[l], b.delta[l], b.deltaDot[l]};
+            if (Fx::friction && v.xi) v.xi[k] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
+            if (pr.i != cur) {
+                if (cur >= 0) {
+                    v.force[cur] = fi;
+                    if (Fx::friction) v.torque[cur] = qi;
+                }
+                cur = pr.i;
+                fi = v.force[cur];
+                if (Fx::friction) qi = v.torque[cur];
+            }
+            const Vector3r f(b.fx[l], b.fy[l], b.fz[l]);
+            fi += f;
+            v.force[pr.j] -= f;
+            if (Fx::friction) {
+                qi += Vector3r(b.tix[l], b.tiy[l], b.tiz[l]);
+                v.torque[pr.j] += Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]);
+            }
+        }
+    };
+    std::size_t used = 0;
+    for (std::size_t k = 0; k < n; ++k) {
+        Vector3r rij;
+        const Pair& pr = v.pairs[k];
+        if (!pairTouches(v, k, v.pos[pr.i], v.pos[pr.j], rij) || !(rij.norm() > 0)) {
+            dropHistory(v, k);
+            continue;
+        }
+        b.take(v, used++, k, rij);
+        if (used == Batch<Fx>::W) {
+            flush(used);
+            used = 0;
+        }
+    }
+    if (used) flush(used);
+    if (cur >= 0) {
+        v.force[cur] = fi;
+        if (Fx::friction) v.torque[cur] = qi;
     }
 }
 
@@ -326,8 +465,12 @@ void InteractionLoop::step(Scene& s) {
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
     if (team == 1) {
-        NoIntake<Fx> direct{p.force.data(), p.torque.data()};
-        blockSum<Fx>(v, 0, c.size(), nullptr, nullptr, direct, phys, last);
+        if (vectorised) {
+            batchedSum<Fx>(v, c.size());
+        } else {
+            NoIntake<Fx> direct{p.force.data(), p.torque.data()};
+            blockSum<Fx>(v, 0, c.size(), nullptr, nullptr, direct, phys, last);
+        }
         wallForces<Fx>(s);
         sumWallLoads(s);
         return;

@@ -23,7 +23,9 @@ namespace healdem {
     F(bool, generalKernel, false, "", valid::any(), Param, "run the all-effects kernel whatever the scene has (for checks)") \
     F(bool, wallGeometry, true, "", valid::any(), ReadOnly, "an Ig2_Wall_Sphere_ScGeom functor was given (needed with walls)") \
     F(bool, adoptOverlaps, false, "", valid::any(), Param,                                                     \
-      "start the virgin overlaps of a configuration placed by hand as contacts loaded to min(delta, delta*) instead of refusing them")
+      "start the virgin overlaps of a configuration placed by hand as contacts loaded to min(delta, delta*) instead of refusing them") \
+    F(bool, vectorised, true, "", valid::any(), Param,                                                         \
+      "one thread: the pairs' geometry and law a vector register of pairs at a time (false: one pair at a time; the same numbers)")
 
 class InteractionLoop : public Engine {
 public:

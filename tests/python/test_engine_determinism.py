@@ -135,3 +135,24 @@ def test_rebalancing_works_with_a_rebuild_every_few_steps():
     assert s.engines[1].rebuilds >= 100
     # (A crowded machine makes the run go on with one thread for a while: fewer checks then.)
     assert s.engines[2].rebalances == 1100 // 257 or s.crowded_drops > 0
+
+
+@pytest.mark.parametrize("material", [healdem.HealMat(), healdem.HealMat(kc=0.0, mu=0.0, gamma_n=0.0),
+                                      healdem.HealMat(kt=0.0, gamma_t=0.0), healdem.HealMat(kc=50.0)])
+@pytest.mark.parametrize("general", [False, True])
+def test_the_vectorised_pair_loop_gives_the_numbers_of_the_one_pair_at_a_time_loop(material, general):
+    """The one-thread loop a vector register of pairs at a time (InteractionLoop.vectorised, the
+    default) against one pair at a time: the same numbers to the last bit, on a dynamic packing
+    whose contacts load, unload, stick, slip and (kc = 50) pull, with the healing engine's
+    snapshots read."""
+    def run(vectorised):
+        s = periodic_packing(material=material, velocity=0.05, spin=20.0, damping=healdem.BackgroundDamping(),
+                             general=general)
+        s.engines[2].vectorised = vectorised
+        s.engines.insert(3, healdem.HealingEngine(alpha=0.5, tau_d=2e-4, k_sh=5.0))
+        s.run(400)
+        return snapshot(s) | {"delta_max": s.contact_delta_max.copy(), "healed": s.healed.copy()}
+
+    a, b = run(False), run(True)
+    assert_identical(a, b)
+    assert np.array_equal(a["delta_max"], b["delta_max"]) and np.array_equal(a["healed"], b["healed"])

@@ -64,7 +64,7 @@ import math
 import numpy as np
 
 from . import _healdem as hd
-from . import units
+from . import parameters, units
 
 __all__ = ["from_yade", "to_yade", "attach", "material_from_yade", "Live", "HEALED_COLOR", "INTACT_COLOR"]
 
@@ -88,6 +88,17 @@ def spheres_of(O):
     return [b for b in _bodies(O) if _shape(b) == "Sphere"]
 
 
+def _healmat(kind, **fields) -> hd.HealMat:
+    """A HealMat from a mapping that names every one of its fields (its field table, the one
+    registration): a field added to HealMat without a YADE mapping fails here, loudly, instead of
+    keeping its C++ default in every import unnoticed."""
+    missing = [n for n in parameters.names("HealMat") if n not in fields]
+    if missing:
+        raise NotImplementedError(f"healdem.yade maps no YADE {kind} value to HealMat's {missing}: add them to "
+                                  "material_from_yade (and to this module's doc table)")
+    return hd.HealMat(**fields)
+
+
 def material_from_yade(mat, radius_mean: float | None = None) -> hd.HealMat:
     """A HealMat for YADE material ``mat`` (SI), following the table of this module's doc.
     ``radius_mean`` [m]: the mean radius of its spheres, needed for a FrictMat."""
@@ -104,15 +115,15 @@ def material_from_yade(mat, radius_mean: float | None = None) -> hd.HealMat:
             raise ValueError(f"LudingMat {mat.label or mat.id}: k1 = {mat.k1} N/m is invalid: must be 0 < k1 < kp = "
                              f"{mat.kp} N/m")
         g = units.from_si(mat.G0, "viscosity")
-        return hd.HealMat(density=rho, k1=k(mat.k1), k2=k(mat.kp), kc=k(mat.kc), kt=k(mat.ks), mu=mu,
-                          gamma_n=g, gamma_t=g, phi_f=mat.PhiF)
+        return _healmat(kind, density=rho, k1=k(mat.k1), k2=k(mat.kp), kc=k(mat.kc), kt=k(mat.ks), mu=mu,
+                        gamma_n=g, gamma_t=g, phi_f=mat.PhiF)
     if kind == "FrictMat":
         if radius_mean is None or not radius_mean > 0:
             raise ValueError(f"FrictMat {mat.label or mat.id}: radius_mean = {radius_mean} is invalid: give the mean "
                              "radius [m] of its spheres (kn = young x radius)")
         k2 = units.from_si(mat.young * radius_mean, "stiffness")
-        return hd.HealMat(density=rho, k1=FRICTMAT_K1_RATIO * k2, k2=k2, kc=0.0, kt=mat.poisson * k2, mu=mu,
-                          gamma_n=0.0, gamma_t=0.0, phi_f=FRICTMAT_PHI_F)
+        return _healmat(kind, density=rho, k1=FRICTMAT_K1_RATIO * k2, k2=k2, kc=0.0, kt=mat.poisson * k2, mu=mu,
+                        gamma_n=0.0, gamma_t=0.0, phi_f=FRICTMAT_PHI_F)
     raise TypeError(f"material {mat.label or mat.id} is a YADE {kind}: from_yade maps LudingMat and FrictMat only "
                     "(see healdem.yade's doc for the mapping)")
 

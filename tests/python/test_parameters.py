@@ -90,3 +90,16 @@ def test_the_protocol_s_parameters_are_the_field_tables_own():
             assert params[name] == parameters.field(cls, name)["value"], f"{cls}.{name}"
     mat = tablet.TabletParams(phi_f=0.07, k1=2.0).material(mu=0.3)
     assert (mat.phi_f, mat.k1, mat.mu, mat.kc) == (0.07, 2.0, 0.3, 0.0)
+
+
+def test_a_healmat_field_without_a_yade_mapping_fails_loudly(monkeypatch):
+    """material_from_yade names every HealMat field; one added in C++ without a YADE mapping is an
+    error naming it, not a silent C++ default in every import."""
+    from healdem import parameters, yade
+
+    table = parameters.names("HealMat")
+    mapped = {n: parameters.field("HealMat", n)["value"] for n in table}
+    assert yade._healmat("LudingMat", **mapped).k2 == mapped["k2"]
+    monkeypatch.setattr(parameters, "names", lambda cls: table + ("cohesion_length",) if cls == "HealMat" else ())
+    with pytest.raises(NotImplementedError, match="cohesion_length"):
+        yade._healmat("LudingMat", **mapped)

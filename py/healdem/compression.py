@@ -155,7 +155,7 @@ def figure(series, summary, p: CompressionParams, n: int):
     return fig
 
 
-def _check_is_tablet(s, ref, p: CompressionParams):
+def _check_run(s, ref, p: CompressionParams):
     """What the compression can reach and resolve, refused before anything is written."""
     reachable = 2 * p.a_cos / ref["L0"]  # the cosine motion's furthest point: each wall in by a_cos
     if p.strain >= reachable:
@@ -217,7 +217,7 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
     check_writable(out)
     check_writable(work, ours=lambda d: (d / "progress.json").exists(), what="partial run folder")
     ref = setup(s, p, tablet_params)
-    _check_is_tablet(s, ref, p)
+    _check_run(s, ref, p)
     state_path, rows_path = work / "checkpoint.hdem", work / "rows.csv"
     info = _run_info(work)
     if info is not None and (info["params"] != mine or info.get("tablet_sha256") != ident["sha256"]):
@@ -247,12 +247,15 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
     def save_info():
         write_json(work / "progress.json", info)
 
-    def checkpoint():
+    def claim():
+        # progress.json before anything else: it marks the folder as this run's (a kill before
+        # the first state leaves a folder a resume recognises, and starts afresh from).
         if not (work / "progress.json").exists():
-            # progress.json first: it marks the folder as this run's (a kill before the first
-            # state leaves a folder a resume recognises, and starts afresh from, as no state is in it)
             work.mkdir(parents=True, exist_ok=True)
             save_info()
+
+    def checkpoint():
+        claim()
         # The rows first: a kill between the two writes leaves rows beyond the state, which a
         # resume drops, never a state beyond the rows.
         with atomic_path(rows_path) as tmp:
@@ -267,9 +270,7 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
         vtk = VtkRecorder(work / "vtk", every=vtk_every)
     if not info["finished"]:
         if vtk is not None and not rows:
-            if not (work / "progress.json").exists():
-                work.mkdir(parents=True, exist_ok=True)
-                save_info()
+            claim()
             vtk.start(s)  # the initial state
         try:
             _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint, vtk)

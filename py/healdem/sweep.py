@@ -187,12 +187,15 @@ def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
 
 # ---- the jobs (run in worker processes) -------------------------------------------------------
 
-_busy = False  # whether this worker is inside a job (a stop request interrupts it there)
+_busy = False      # whether this worker is inside a job (a stop request interrupts it there)
+_stopping = False  # a stop was requested: the worker leaves once its job has saved its state
 
 
 def _stop(signum, frame):
+    global _stopping
+    _stopping = True
     if _busy:
-        raise KeyboardInterrupt  # the job saves its checkpoint on the way out
+        raise KeyboardInterrupt  # the job saves its checkpoint on the way out, then the worker leaves
     os._exit(130)
 
 
@@ -230,6 +233,8 @@ def _job(kind, folder, *args, checkpoint_s=300):
         return _status(folder, **status) if kind == "compress" else status
     finally:
         _busy = False
+        if _stopping:
+            os._exit(130)  # the sweep is stopping: no result to send, no next job to wait for
 
 
 # ---- the sweep ----------------------------------------------------------------------------------

@@ -116,6 +116,12 @@ def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
     statuses = {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
     assert statuses <= {"interrupted", "done", "running"} and "interrupted" in statuses
     assert list(out.glob("runs/*/result.partial/checkpoint.hdem"))  # each stopped run kept its state
+    r = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40"))
+    _, err = r.communicate(timeout=300)
+    assert r.returncode == 0, err
+    table = healdem.load_sweep(out)
+    assert len(table) == 4 and (table["status"] == "done").all()
+    assert "resumed at step" in "".join(f.read_text() for f in out.glob("runs/*/result/log.txt"))
 
 
 def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):

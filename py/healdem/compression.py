@@ -211,7 +211,7 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
                              "healdem's): it cannot be told apart from one of another tablet; give another --out")
         if theirs.get("tablet_sha256") != ident["sha256"]:
             raise ValueError(f"{out} holds a compression of another tablet ({theirs.get('tablet_folder')}, "
-                             f"tablet.hdem SHA-256 {str(theirs.get('tablet_sha256'))[:12]}...), not of {ident['folder']}; "
+                             f"content SHA-256 {str(theirs.get('tablet_sha256'))[:12]}...), not of {ident['folder']}; "
                              "give another --out")
         return series, summary
     check_writable(out)

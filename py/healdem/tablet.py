@@ -475,8 +475,9 @@ def stages_figure(folder, out, stages=None):
 
 
 def tablet_identity(folder) -> dict:
-    """What names a tablet in the results made from it: its folder (absolute), the SHA-256 of
-    its tablet.hdem and its N."""
+    """What names a tablet in the results made from it: its folder (absolute) and a SHA-256 of its
+    content, tablet.hdem's bytes followed by its preparation parameters (params.json's, as
+    canonical JSON)."""
     import hashlib
 
     d = pathlib.Path(folder).resolve()
@@ -484,6 +485,7 @@ def tablet_identity(folder) -> dict:
     with open(d / "tablet.hdem", "rb") as f:
         for block in iter(lambda: f.read(1 << 20), b""):
             h.update(block)
+    h.update(json.dumps(read_json(d / "params.json").get("params"), sort_keys=True).encode())
     return {"folder": str(d), "sha256": h.hexdigest()}
 
 

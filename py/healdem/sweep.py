@@ -154,7 +154,7 @@ class Run:
 def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
     """The runs of a sweep in folder `out`: each parameter dict split into the tablet's and the
     compression's, the tablets to prepare named by their parameters (one per distinct set)."""
-    out = pathlib.Path(out)
+    out = pathlib.Path(out).absolute()  # jobs may run in another folder (a Dask worker)
     if tablet_folder is not None and prepare is not None:
         raise ValueError("give a tablet folder or preparation parameters, not both")
     prepare = {(f"tablet.{k}" if k in COMPRESSION_FIELDS else k): v for k, v in (prepare or {}).items()}
@@ -281,7 +281,7 @@ def run(out, runs=None, tablet=None, prepare=None, grid=None, zipped=None, rows=
     `tablet`: an existing tablet folder, or `prepare`: preparation parameters for the tablets;
     `workers`: local processes (default: the cores), `scheduler`: a Dask scheduler address or
     Client instead. Raises SweepFailed at the end if any run failed; KeyboardInterrupt if stopped."""
-    out = pathlib.Path(out)
+    out = pathlib.Path(out).absolute()
     if runs is None:
         runs = expand(grid, zipped, rows, fixed)
     if not runs:

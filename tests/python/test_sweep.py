@@ -46,10 +46,17 @@ def test_runs_that_need_the_same_tablet_share_it(tmp_path):
         sweep.plan(tmp_path, sweep.expand(grid={"seed": [1, 2]}), tablet_folder=tmp_path)
 
 
+def _terminal_signals():
+    # Ctrl-C reaches the command as at a terminal: a CI job may start its processes with SIGINT
+    # ignored, which Python (rightly) keeps.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def cli(*args, **kw):
     return subprocess.Popen([sys.executable, "-c", f"import sys; sys.path.insert(0, {PKG!r}); "
                              "from healdem.__main__ import main; sys.exit(main(sys.argv[1:]))", *args],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, **kw)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_terminal_signals, **kw)
 
 
 def sweep_args(out, *extra):

@@ -38,6 +38,7 @@ CHILD = textwrap.dedent("""
     import sys
     sys.path[:0] = [{package!r}, {here!r}]  # the parent's healdem (this build's), its scenes
     import os, signal
+    signal.signal(signal.SIGINT, signal.default_int_handler)  # Ctrl-C as at a terminal (CI may start us with it ignored)
     import healdem, scenes
     s = scenes.lattice_in_box(4, velocity=0.001)
     s.engines = scenes.engines()

@@ -3,10 +3,14 @@
     /usr/bin/python3 -m healdem prepare --out DIR [--n 1728] [--seed 1] [--threads T] [--<parameter> ...]
     /usr/bin/python3 -m healdem compress --tablet DIR --out RUN [--tau-cos 320] [--strain 0.05]
                                          [--healing none|local|preemptive] [--alpha 0.9] [--tau-d 0.004]
-                                         [--k-sh 5] [--dt ...] [--threads T]
+                                         [--k-sh 5] [--dt ...] [--threads T] [--vtk EVERY]
+    /usr/bin/python3 -m healdem sweep --out SWEEP (--tablet DIR | --prepare NAME=VALUE ...)
+                                      [--grid NAME=V1,V2 ...] [--zip ...] [--table CSV] [--set NAME=VALUE]
+                                      [--workers N] [--scheduler tcp://HOST:8786]
 
-Rerunning either with the same arguments resumes an interrupted run. Bad arguments, a missing,
-unfinished, corrupt or foreign tablet: one line on stderr and exit status 2.
+(`healdem ...` is the same.) Rerunning any of them with the same arguments resumes an interrupted
+run. Bad arguments, a missing, unfinished, corrupt or foreign tablet: one line on stderr and exit
+status 2; a sweep with failed runs: their folders on stderr and exit status 1.
 """
 from __future__ import annotations
 
@@ -26,6 +30,10 @@ def _add_params(parser, cls, skip=()):
         kind = {"int": int, "float": float, "str": str}[f.type if isinstance(f.type, str) else f.type.__name__]
         parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=kind, default=f.default,
                             metavar=f.name.upper(), help=f"{f.metadata.get('doc', '')} (default: {f.default})")
+
+
+def _number(x) -> str:
+    return "none (see log.txt)" if x is None else f"{x:.4g}"
 
 
 def _add_run_options(parser):
@@ -94,7 +102,7 @@ def main(argv=None) -> int:
             tablet, out = args.pop("tablet"), args.pop("out")
             _, s = compress(tablet, out, **args)
             print(f"healdem compress: {out}: sigma_max/sigma0 = {s['sigma_max_over_sigma0']:.5g} at strain "
-                  f"{s['strain_at_peak']:.4f}, elastic slope {s['elastic_slope']:.4g}, xi_max = {s['xi_max']:.3f}, "
+                  f"{s['strain_at_peak']:.4f}, elastic slope {_number(s['elastic_slope'])}, xi_max = {s['xi_max']:.3f}, "
                   f"{s['healing_events']} healing events, {s['steps']} steps in {s['wall_clock_s']:.0f} s")
     except (ValueError, RuntimeError, TypeError, OSError) as e:
         print(f"healdem {command}: error: {' '.join(str(e).split())}", file=sys.stderr)

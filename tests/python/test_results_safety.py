@@ -306,3 +306,9 @@ def test_help_shows_every_default():
         options = [line.split()[0] for line in text.splitlines() if line.strip().startswith("--")]
         blocks = text.split("\n  --")[1:]
         assert options and all("default" in b for b in blocks if not b.startswith(("out", "tablet", "help"))), text
+
+
+def test_the_cli_reports_a_run_without_elastic_slope_as_done(tablets, tmp_path):
+    r = cli("compress", "--tablet", str(tablets[0]), "--out", str(tmp_path / "r"), "--tau-cos", "8",
+            "--strain", "0.01", "--record-every", "20000")
+    assert r.returncode == 0 and "elastic slope none" in r.stdout, r.stderr

@@ -177,8 +177,7 @@ def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
             key = _key(tab, [k for k in tab if k in varied or f"tablet.{k}" in varied]) or "tablet"
             folder = out / "tablets" / f"{key}-{_hash(full)}"
             ident = {"tablet": full}
-        compression.CompressionParams(**com)  # checked now
-        full_com = dataclasses.asdict(compression.CompressionParams(**com))
+        full_com = dataclasses.asdict(compression.CompressionParams(**com))  # checked now
         key = _key(params, [k for k in varied if k in params])
         plans.append(Run(key, out / "runs" / f"{key}-{_hash({**ident, **full_com})}", folder, tab_params, com,
                          {**params, **{k: v for k, v in prepare.items() if k not in params}}))

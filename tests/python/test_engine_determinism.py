@@ -156,3 +156,4 @@ def test_the_vectorised_pair_loop_gives_the_numbers_of_the_one_pair_at_a_time_lo
     a, b = run(False), run(True)
     assert_identical(a, b)
     assert np.array_equal(a["delta_max"], b["delta_max"]) and np.array_equal(a["healed"], b["healed"])
+    assert a["healed"].any()  # the healing engine read the loop's snapshots and healed

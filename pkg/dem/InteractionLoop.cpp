@@ -234,7 +234,7 @@ struct Batch {
         c.deltaMax.store_aligned(dm);
         c.fn.store_aligned(fn);
         c.delta.store_aligned(delta);
-        if (velocity) c.deltaDot.store_aligned(deltaDot);
+        (velocity ? c.deltaDot : B(0)).store_aligned(deltaDot);  // the scalar ScGeom's δ̇ is 0 without velocities
         lanes::V3<B> f = c.fn * c.normal;  // f = fn n (+ ft)
         if (Fx::friction) {
             c.kt = at(kt), c.gammaT = at(gt), c.mu = at(mu), c.xi = at3(xix, xiy, xiz);

@@ -133,15 +133,8 @@ if [[ "${1:-}" == "--all" ]]; then
 fi
 
 # Each stage's wall time: printed, and appended to $HEALDEM_STAGE_TIMES for .ci/run's summary.
-stage() {
-  local name=$1 t0=$SECONDS rc=0
-  shift
-  "$@" || rc=$?
-  local took=$((SECONDS - t0))
-  printf 'sanitize: %s took %d:%02d%s\n' "$name" $((took / 60)) $((took % 60)) "$( ((rc)) && echo " (exit $rc)")"
-  [[ -z "${HEALDEM_STAGE_TIMES:-}" ]] || printf '%s\t%d\t%d\n' "$name" "$took" "$rc" >>"$HEALDEM_STAGE_TIMES"
-  return "$rc"
-}
+STAGE_PREFIX=sanitize
+source tests/stage_time.sh
 
 # -O1 -g1: the optimisation ASan is meant for, and line tables for the reports' stack traces.
 # (Until 2026-12-19 RelWithDebInfo's -O2 -g came after CMAKE_CXX_FLAGS' -O1 and won. -O1 -g1

@@ -82,7 +82,7 @@ def test_an_interrupted_run_is_not_continued_with_another_tablet(tablets, tmp_pa
     a, b = tablets
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):  # interrupted after its first checkpoints
-        _interrupt(a, out)
+        _interrupt(a, out, checkpoint_s=0)
     assert (tmp_path / "run.partial" / "progress.json").exists()
     with pytest.raises(ValueError, match="another tablet"):
         compression.compress(b, out, **{**FAST, "strain": 0.03})
@@ -95,21 +95,8 @@ def test_an_interrupted_run_is_not_continued_with_another_tablet(tablets, tmp_pa
 def test_ctrl_c_keeps_the_run_up_to_where_it_stopped(tablets, tmp_path):
     """An interruption with checkpoints far apart (the default 300 s) loses nothing: the state
     and rows of the record it stopped at are saved on the way out."""
-    calls = [0]
-    real = compression.record
-
-    def record(s, ref):
-        calls[0] += 1
-        if calls[0] == 40:
-            raise KeyboardInterrupt
-        return real(s, ref)
-
-    compression.record = record
-    try:
-        with pytest.raises(KeyboardInterrupt):
-            compression.compress(tablets[0], tmp_path / "run", **{**FAST, "strain": 0.03})
-    finally:
-        compression.record = real
+    with pytest.raises(KeyboardInterrupt):
+        _interrupt(tablets[0], tmp_path / "run", at=40)
     import pandas as pd
 
     kept = pd.read_csv(tmp_path / "run.partial" / "rows.csv")
@@ -132,20 +119,20 @@ def test_vtk_snapshots_of_a_compression_land_in_its_results_folder(tablets, tmp_
     assert (tmp_path / "run" / "vtk" / "series.pvd").exists() and not (tmp_path / "run.partial").exists()
 
 
-def _interrupt(folder, out):
-    """A compression stopped by Ctrl-C at its third record, after checkpointing every record."""
+def _interrupt(folder, out, at=3, **kw):
+    """A compression stopped by Ctrl-C at its record number `at` (kw: compress's options)."""
     calls = [0]
     real = compression.record
 
     def record(s, ref):
         calls[0] += 1
-        if calls[0] == 3:
+        if calls[0] == at:
             raise KeyboardInterrupt
         return real(s, ref)
 
     compression.record = record
     try:
-        compression.compress(folder, out, checkpoint_s=0, **{**FAST, "strain": 0.03})
+        compression.compress(folder, out, **{**FAST, "strain": 0.03, **kw})
     finally:
         compression.record = real
 

@@ -111,11 +111,12 @@ def test_a_failing_run_is_reported_while_the_others_finish(tmp_path):
 
 def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
     out = tmp_path / "S"
-    p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40"))
+    # Checkpointing at every record, and SIGINT once a run has stepped: a signal that lands
+    # while a run still loads its tablet stops it with nothing to keep (a race on a busy machine).
+    p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40", "--checkpoint-s", "0"))
     deadline = time.time() + 300
-    while time.time() < deadline and not list(out.glob("runs/*/status.json")):
+    while time.time() < deadline and not list(out.glob("runs/*/result.partial/checkpoint.hdem")):
         time.sleep(0.05)
-    time.sleep(1.0)
     p.send_signal(signal.SIGINT)
     _, err = p.communicate(timeout=120)
     assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err

@@ -168,10 +168,12 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
     }
 }
 
-// One thread, the pairs [0, n) a batch of lanes::kWidth touching pairs at a time: the touching
-// pairs listed first (the others' history dropped), then each batch's geometry and law in vector
-// registers (dem/LudingLanes.hpp: the scalar law's numbers, bit for bit), then the forces added
-// pair by pair in pair order, as blockSum adds them: the same sums in the same order.
+// The pairs [k0, k1) a batch of lanes::kWidth touching pairs at a time: the touching pairs take
+// the next lane (the others' history dropped), each full batch's geometry and law run in vector
+// registers (dem/LudingLanes.hpp: the scalar law's numbers, bit for bit), then the forces are added
+// in pair order, as blockSum adds them: the same sums in the same order. With several threads
+// (Cross) the block's cross pairs were computed already (slot[k] >= 0): their i sides are added in
+// their place in pair order, and the intake orders the j sides (ThreadPlan.hpp).
 template <class Fx>
 struct Batch {
     static constexpr std::size_t W = lanes::kWidth;
@@ -189,6 +191,18 @@ struct Batch {
     static B at(const Real* a) { return B::load_aligned(a); }
     static lanes::V3<B> at3(const Real* x, const Real* y, const Real* z) { return {at(x), at(y), at(z)}; }
 
+    // The material pair's constants in lane l.
+    HEALDEM_INLINE void constants(std::size_t l, const HealPhys& u) {
+        k1[l] = u.k1, gn[l] = u.gamma_n;
+        if (Fx::friction) kt[l] = u.kt, gt[l] = u.gamma_t, mu[l] = u.mu;
+    }
+    // With one material every lane's constants are the same: set once, never staged.
+    explicit Batch(const PairView& v) : uniform(v.nMat == 1) {
+        if (uniform)
+            for (std::size_t l = 0; l < W; ++l) constants(l, v.unitPhys[0]);
+    }
+    const bool uniform;
+
     // Lane l: pair k (touching), its constants and history.
     HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, const Vector3r& rij) {
         const Pair& pr = v.pairs[kk];
@@ -196,9 +210,7 @@ struct Batch {
         k[l] = kk;
         rx[l] = rij[0], ry[l] = rij[1], rz[l] = rij[2];
         ai[l] = v.radius[pr.i], aj[l] = v.radius[pr.j];
-        const HealPhys& u = v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]];
-        k1[l] = u.k1, gn[l] = u.gamma_n;
-        if (Fx::friction) kt[l] = u.kt, gt[l] = u.gamma_t, mu[l] = u.mu;
+        if (!uniform) constants(l, v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]]);
         ds[l] = v.deltaStar[kk], sl[l] = v.slope[kk];
         kc[l] = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
         dm[l] = v.deltaMax[kk];
@@ -250,46 +262,65 @@ struct Batch {
     }
 };
 
-template <class Fx>
-void batchedSum(const PairView& v, std::size_t n) {
-    // One pass over the pairs: a touching pair (pairTouches and |r_ij| > 0, as pairForce decides)
-    // takes the next lane, the others drop their history; a full batch is computed and its forces
-    // added in pair order (particle i's force stays in registers over its run, as in blockSum).
-    Batch<Fx> b;
+template <class Fx, bool Cross, class Intake>
+void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
+                const CrossSideI* crossOut, Intake& intake) {
+    Batch<Fx> b(v);
     std::int32_t cur = -1;
     Vector3r fi = Vector3r::Zero(), qi = Vector3r::Zero();
+    // Particle i's force stays in registers over its run, as in blockSum.
+    auto to = [&](std::int32_t i) __attribute__((always_inline)) {
+        if (i == cur) return;
+        if (cur >= 0) {
+            v.force[cur] = fi;
+            if (Fx::friction) v.torque[cur] = qi;
+        }
+        cur = i;
+        intake.ready(i);
+        fi = v.force[i];
+        if (Fx::friction) qi = v.torque[i];
+    };
+    auto lane = [&](std::size_t l) __attribute__((always_inline)) {
+        const std::size_t k = b.k[l];
+        const Pair& pr = v.pairs[k];
+        v.deltaMax[k] = b.dm[l];
+        if (v.snapshot) v.snapshot[k] = NormalSnapshot{b.fn[l], b.delta[l], b.deltaDot[l]};
+        if (Fx::friction && v.xi) v.xi[k] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
+        to(pr.i);
+        const Vector3r f(b.fx[l], b.fy[l], b.fz[l]);
+        fi += f;
+        if (Fx::friction) qi += Vector3r(b.tix[l], b.tiy[l], b.tiz[l]);
+        intake.addJ(pr.j, f, Fx::friction ? Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]) : Vector3r::Zero());
+    };
+    // The cross pairs from `summed` up to pair `end`, in their place among the lanes (Cross only).
+    std::size_t summed = k0;  // pairs below it are added
+    auto crossUpTo = [&](std::size_t end) __attribute__((always_inline)) {
+        for (; summed < end; ++summed) {
+            if (slot[summed] < 0) continue;
+            const CrossSideI& r = crossOut[slot[summed]];
+            if (!r.touching) continue;
+            to(v.pairs[summed].i);
+            fi += r.f;
+            if (Fx::friction) qi += r.qi;
+        }
+    };
     auto flush = [&](std::size_t used) {
         b.pad(used);
         b.compute(v.dt);
         for (std::size_t l = 0; l < used; ++l) {
-            const std::size_t k = b.k[l];
-            const Pair& pr = v.pairs[k];
-            v.deltaMax[k] = b.dm[l];
-            if (v.snapshot) v.snapshot[k] = NormalSnapshot{b.fn[l], b.delta[l], b.deltaDot[l]};
-            if (Fx::friction && v.xi) v.xi[k] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
-            if (pr.i != cur) {
-                if (cur >= 0) {
-                    v.force[cur] = fi;
-                    if (Fx::friction) v.torque[cur] = qi;
-                }
-                cur = pr.i;
-                fi = v.force[cur];
-                if (Fx::friction) qi = v.torque[cur];
+            if (Cross) {
+                crossUpTo(b.k[l]);
+                ++summed;
             }
-            const Vector3r f(b.fx[l], b.fy[l], b.fz[l]);
-            fi += f;
-            v.force[pr.j] -= f;
-            if (Fx::friction) {
-                qi += Vector3r(b.tix[l], b.tiy[l], b.tiz[l]);
-                v.torque[pr.j] += Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]);
-            }
+            lane(l);
         }
     };
     std::size_t used = 0;
-    for (std::size_t k = 0; k < n; ++k) {
+    for (std::size_t k = k0; k < k1; ++k) {
+        if (Cross && slot[k] >= 0) continue;
         Vector3r rij;
         const Pair& pr = v.pairs[k];
-        if (!pairTouches(v, k, v.pos[pr.i], v.pos[pr.j], rij) || !(rij.norm() > 0)) {
+        if (!pairTouches(v, k, v.pos[pr.i], v.pos[pr.j], rij) || !(rij.squaredNorm() > 0)) {
             dropHistory(v, k);
             continue;
         }
@@ -300,6 +331,7 @@ void batchedSum(const PairView& v, std::size_t n) {
         }
     }
     if (used) flush(used);
+    if (Cross) crossUpTo(k1);
     if (cur >= 0) {
         v.force[cur] = fi;
         if (Fx::friction) v.torque[cur] = qi;
@@ -465,10 +497,10 @@ void InteractionLoop::step(Scene& s) {
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
     if (team == 1) {
+        NoIntake<Fx> direct{p.force.data(), p.torque.data()};
         if (vectorised) {
-            batchedSum<Fx>(v, c.size());
+            batchedSum<Fx, false>(v, 0, c.size(), nullptr, nullptr, direct);
         } else {
-            NoIntake<Fx> direct{p.force.data(), p.torque.data()};
             blockSum<Fx>(v, 0, c.size(), nullptr, nullptr, direct, phys, last);
         }
         wallForces<Fx>(s);
@@ -486,7 +518,11 @@ void InteractionLoop::step(Scene& s) {
         return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], j.pos, j.vel, j.angVel, phys, last, f, qi, qj);
     });
     CrossIntake<Fx::friction> intake = plan_.intake<Fx::friction>(t, p.force.data(), p.torque.data());
-    blockSum<Fx>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake, phys, last);
+    if (vectorised) {
+        batchedSum<Fx, true>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake);
+    } else {
+        blockSum<Fx>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake, phys, last);
+    }
     intake.finish();
     wallForces<Fx>(s);
     plan_.end(t);

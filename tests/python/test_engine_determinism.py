@@ -140,14 +140,20 @@ def test_rebalancing_works_with_a_rebuild_every_few_steps():
 @pytest.mark.parametrize("material", [healdem.HealMat(), healdem.HealMat(kc=0.0, mu=0.0, gamma_n=0.0),
                                       healdem.HealMat(kt=0.0, gamma_t=0.0), healdem.HealMat(kc=50.0)])
 @pytest.mark.parametrize("general", [False, True])
-def test_the_vectorised_pair_loop_gives_the_numbers_of_the_one_pair_at_a_time_loop(material, general):
-    """The one-thread loop a vector register of pairs at a time (InteractionLoop.vectorised, the
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_vectorised_pair_loop_gives_the_numbers_of_the_one_pair_at_a_time_loop(material, general, threads,
+                                                                                     monkeypatch):
+    """The pair loop a vector register of pairs at a time (InteractionLoop.vectorised, the
     default) against one pair at a time: the same numbers to the last bit, on a dynamic packing
     whose contacts load, unload, stick, slip and (kc = 50) pull, with the healing engine's
-    snapshots read."""
+    snapshots read; on two threads (never crowded onto one) with their cross pairs among the
+    lanes."""
+    monkeypatch.setenv("HEALDEM_CROWDING", "never")
+
     def run(vectorised):
         s = periodic_packing(material=material, velocity=0.05, spin=20.0, damping=healdem.BackgroundDamping(),
                              general=general)
+        s.threads = threads
         s.engines[2].vectorised = vectorised
         s.engines.insert(3, healdem.HealingEngine(alpha=0.5, tau_d=2e-4, k_sh=5.0))
         s.run(400)

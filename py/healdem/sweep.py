@@ -175,8 +175,8 @@ def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
             full = dataclasses.asdict(_tablet.TabletParams(**tab))  # checked now, with its defaults
             tab_params = {k: full[k] for k in tab}
             key = _key(tab, [k for k in tab if k in varied or f"tablet.{k}" in varied]) or "tablet"
-            folder = out / "tablets" / f"{key}-{_hash(full)}"
-            ident = {"tablet": full}
+            ident = {"tablet": _tablet.identity_params(full)}
+            folder = out / "tablets" / f"{key}-{_hash(ident['tablet'])}"
         full_com = dataclasses.asdict(compression.CompressionParams(**com))  # checked now
         key = _key(params, [k for k in varied if k in params])
         plans.append(Run(key, out / "runs" / f"{key}-{_hash({**ident, **full_com})}", folder, tab_params, com,

@@ -125,6 +125,8 @@ class TabletParams:
     tr1: float = P(200.0, "step 4a lasts until tr1 after the release began [µs]")
     tr2: float = P(50.0, "step 4b [µs]")
     tr3: float = P(50.0, "step 4c [µs]")
+    relax_quiet: float = P(0.0, "kinetic energy per particle that ends each relaxation step (4a, 4b, 4c) before its "
+                                "length [mg mm²/µs²]; 0: the paper's fixed lengths")
     dt: float = P(5e-6, "time step [µs]")
     records: int = P(2000, "rows of each stage's time series (at most about)")
 
@@ -138,7 +140,7 @@ class TabletParams:
         need(self, self.radius_std >= 0, "radius_std", ">= 0 mm")
         need(self, self.lattice_gap > 0, "lattice_gap", "> 0 (the lattice must leave every particle free)")
         for name in ("velocity_std", "kt", "gamma_n", "gamma_t", "gamma_b", "gamma_br", "mu", "kc_ratio",
-                     "kc_wall_ratio", "mu_wall_x", "t_rise1", "t_rise2"):
+                     "kc_wall_ratio", "mu_wall_x", "t_rise1", "t_rise2", "relax_quiet"):
             need(self, math.isfinite(getattr(self, name)) and getattr(self, name) >= 0, name, ">= 0")
         for name in ("density", "k2", "p1", "ps", "quiet", "t_max1", "t_max2", "t0", "dt", "records"):
             need(self, math.isfinite(getattr(self, name)) and getattr(self, name) > 0, name, "> 0")
@@ -157,6 +159,17 @@ class TabletParams:
         return hd.HealMat(**own, kc=0.0, mu=mu)
 
 
+# Fields added after the first release, with the value that keeps a preparation as it was before:
+# left out of the names made from the parameters at that value (a sweep's folders), so that what
+# an earlier healdem named keeps its name.
+ADDED = {"relax_quiet": 0.0}
+
+
+def identity_params(params: dict) -> dict:
+    """`params` without the fields of ADDED at their earlier behaviour's value."""
+    return {k: v for k, v in params.items() if not (k in ADDED and v == ADDED[k])}
+
+
 @dataclasses.dataclass(frozen=True)
 class Stage:
     name: str
@@ -165,6 +178,7 @@ class Stage:
     duration: callable = None   # params -> fixed length [µs]; None: until quiet, at most t_max
     rise: callable = None       # params -> the pressure rise before which it cannot be quiet [µs]
     t_max: callable = None
+    relaxes: bool = False       # a fixed length that p.relax_quiet > 0 may end when quiet
 
 
 # ---- the four steps, as the paper's Sect. 3.1 ---------------------------------------------------
@@ -237,9 +251,10 @@ STAGES = (
     Stage("3_release", "kc = 0.2 k2; the pressure lowered co-sinusoidally from ps to p0 over t0", release,
           duration=lambda p: p.t0),
     Stage("4a_relaxation", "three walls fixed, three at p0, until tr1 after the release began", relax,
-          duration=lambda p: p.tr1 - p.t0),
-    Stage("4b_symmetric", "p0 on all six walls for tr2", symmetrize, duration=lambda p: p.tr2),
-    Stage("4c_x_fixed", "x walls fixed, the other four at p0, for tr3", fix_x, duration=lambda p: p.tr3),
+          duration=lambda p: p.tr1 - p.t0, relaxes=True),
+    Stage("4b_symmetric", "p0 on all six walls for tr2", symmetrize, duration=lambda p: p.tr2, relaxes=True),
+    Stage("4c_x_fixed", "x walls fixed, the other four at p0, for tr3", fix_x, duration=lambda p: p.tr3,
+          relaxes=True),
 )
 
 STAGE_COLUMNS = ("stage", "ended_by", "volume_fraction", "coordination", "coordination_no_rattlers",
@@ -267,7 +282,9 @@ class _Folder:
         mine = dataclasses.asdict(params)
         path = self.dir / "params.json"
         if path.exists():
-            theirs = read_json(path)["params"]
+            # A field added since the folder's healdem wrote it has its default there (the
+            # defaults keep the preparation as it was).
+            theirs = {**dataclasses.asdict(TabletParams()), **read_json(path)["params"]}
             if theirs != mine:
                 diff = {k: (theirs.get(k), v) for k, v in mine.items() if theirs.get(k) != v}
                 raise ValueError(f"{self.dir} holds a preparation with other parameters (theirs, these): {diff}; "
@@ -336,6 +353,9 @@ def _run_stage(s, stage, p, folder, current, progress, checkpoint_s):
             s.save(str(folder.checkpoint(stage.name)))
             folder.save_progress()
         if duration is None and s.time - start_time >= stage.rise(p) and ekin < p.quiet:
+            ended[0] = "quiet"
+            return True
+        if stage.relaxes and ekin < p.relax_quiet:
             ended[0] = "quiet"
             return True
         return False

@@ -226,3 +226,38 @@ def test_the_yade_example_compresses_inside_yade(small_tablet, tmp_path):
     line = [x for x in r.stdout.splitlines() if x.startswith("HEALDEM_YADE_COMPRESSION")]
     assert r.returncode == 0 and line, r.stdout + r.stderr
     assert healdem.load_results(tmp_path / "y")[1]["params"]["compression"]["healing"] == "local"
+
+
+def test_relaxation_until_quiet_ends_each_relaxation_step_once_quiet_and_only_then(small_tablet, tmp_path):
+    """relax_quiet > 0 (an economy, not the paper's protocol): a relaxation step ends before its
+    length only with E_kin/N below the threshold; one that never gets there runs its length."""
+    quiet = 1e-20
+    stages = tablet.prepare(tmp_path, progress=False, **SHORT, relax_quiet=quiet).set_index("stage")
+    full = {"4a_relaxation": SHORT["tr1"] - SHORT["t0"], "4b_symmetric": SHORT["tr2"], "4c_x_fixed": SHORT["tr3"]}
+    ended = []
+    for name, length in full.items():
+        row = stages.loc[name]
+        if row["ended_by"] == "quiet":
+            assert row["kinetic_energy"] / SHORT["n"] < quiet and row["stage_time"] < length
+            ended.append(name)
+        else:
+            assert row["ended_by"] == "duration" and row["stage_time"] == pytest.approx(length, rel=1e-6)
+    assert ended  # the short tablet is quiet by the end of 4a
+    # The stages before are the paper's, untouched.
+    _, paper = small_tablet
+    assert stages["stage_steps"].iloc[:3].tolist() == paper["stage_steps"].iloc[:3].tolist()
+
+
+def test_a_tablet_folder_written_before_a_parameter_was_added_still_counts_as_the_same_preparation(small_tablet,
+                                                                                                   tmp_path):
+    import shutil
+
+    out, stages = small_tablet
+    old = tmp_path / "old"
+    shutil.copytree(out, old)
+    params = json.loads((old / "params.json").read_text())
+    for added, value in tablet.ADDED.items():
+        assert params["params"].pop(added) == value
+    (old / "params.json").write_text(json.dumps(params))
+    again = tablet.prepare(old, progress=False, **SHORT)  # done already: nothing rerun, nothing refused
+    assert again.equals(stages)

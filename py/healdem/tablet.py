@@ -439,6 +439,55 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
     return pd.DataFrame(done, columns=STAGE_COLUMNS)
 
 
+# Fields that change only the stages after the one named: a preparation that differs from another
+# in them alone shares that one's stages up to there (`branch`).
+CHANGES_AFTER = {"relax_quiet": "3_release"}
+
+
+def branch(source, out, **changes):
+    """Start the preparation in `out` that differs from the one in `source` only in `changes`
+    (fields of CHANGES_AFTER) from the stages those fields do not change: the stages up to there
+    are copied from `source` (their states, series and rows: exactly what preparing from scratch
+    would make), and `prepare(out, **its parameters)` then runs the rest. `source` must have
+    finished those stages and kept the last one's state (<stage>.hdem). Returns the parameters
+    to give `prepare` (a dict)."""
+    import shutil
+
+    source, out = pathlib.Path(source), pathlib.Path(out)
+    bad = sorted(set(changes) - set(CHANGES_AFTER))
+    if bad:
+        raise ValueError(f"branch: {bad} change(s) stages from the first on: only {sorted(CHANGES_AFTER)} can branch "
+                         "a preparation; prepare it from scratch")
+    if not changes:
+        raise ValueError("branch: no parameter changed; use the source tablet itself")
+    names = [st.name for st in STAGES]
+    upto = min(names.index(CHANGES_AFTER[k]) for k in changes)
+    if not _is_tablet_folder(source):
+        raise ValueError(f"{source} is not a tablet folder (no params.json and progress.json written by prepare)")
+    params = {**dataclasses.asdict(TabletParams()), **read_json(source / "params.json")["params"], **changes}
+    p = TabletParams(**params)  # checked now
+    done = read_json(source / "progress.json")["done"][:upto + 1]
+    last = source / f"{names[upto]}.hdem"
+    if len(done) <= upto or not last.exists():
+        raise ValueError(f"{source} has not finished {names[upto]} or no longer keeps {last.name}: nothing to branch "
+                         "from; prepare from scratch")
+    folder = _Folder(out, p)
+    if folder.progress["done"]:
+        return params  # branched before (prepare resumes it)
+    for st in names[:upto + 1]:
+        for name in (f"series_{st}.csv", f"series_{st}.csv.gz"):
+            if (source / name).exists():
+                with atomic_path(out / name) as tmp:
+                    shutil.copyfile(source / name, tmp)
+    with atomic_path(out / last.name) as tmp:
+        shutil.copyfile(last, tmp)
+    folder.progress = {"done": done, "current": None}
+    folder.save_progress()  # last: the folder is a preparation with these stages done from here on
+    folder.write_stages()
+    folder.log(f"branched from {source.resolve()} after {names[upto]} ({changes})")
+    return params
+
+
 def _probe(p: TabletParams):
     """Every stage's setup applied to a scratch scene and started (no step): the materials, the
     walls' settings and dt against each stage's stiffest branch, refused before anything is

@@ -228,11 +228,20 @@ def test_the_yade_example_compresses_inside_yade(small_tablet, tmp_path):
     assert healdem.load_results(tmp_path / "y")[1]["params"]["compression"]["healing"] == "local"
 
 
-def test_relaxation_until_quiet_ends_each_relaxation_step_once_quiet_and_only_then(small_tablet, tmp_path):
+QUIET = 1e-20
+
+
+@pytest.fixture(scope="module")
+def quiet_tablet(tmp_path_factory):
+    out = tmp_path_factory.mktemp("quiet")
+    return out, tablet.prepare(out, progress=False, **SHORT, relax_quiet=QUIET)
+
+
+def test_relaxation_until_quiet_ends_each_relaxation_step_once_quiet_and_only_then(small_tablet, quiet_tablet):
     """relax_quiet > 0 (an economy, not the paper's protocol): a relaxation step ends before its
     length only with E_kin/N below the threshold; one that never gets there runs its length."""
-    quiet = 1e-20
-    stages = tablet.prepare(tmp_path, progress=False, **SHORT, relax_quiet=quiet).set_index("stage")
+    quiet = QUIET
+    stages = quiet_tablet[1].set_index("stage")
     full = {"4a_relaxation": SHORT["tr1"] - SHORT["t0"], "4b_symmetric": SHORT["tr2"], "4c_x_fixed": SHORT["tr3"]}
     ended = []
     for name, length in full.items():
@@ -261,3 +270,17 @@ def test_a_tablet_folder_written_before_a_parameter_was_added_still_counts_as_th
     (old / "params.json").write_text(json.dumps(params))
     again = tablet.prepare(old, progress=False, **SHORT)  # done already: nothing rerun, nothing refused
     assert again.equals(stages)
+
+
+def test_a_branched_preparation_is_the_one_made_from_scratch(small_tablet, quiet_tablet, tmp_path):
+    out, _ = small_tablet
+    scratch_dir, scratch = quiet_tablet
+    params = tablet.branch(out, tmp_path / "branch", relax_quiet=QUIET)
+    branched = tablet.prepare(tmp_path / "branch", progress=False, **{k: params[k] for k in SHORT}, relax_quiet=QUIET)
+    cols = ["stage", "ended_by", "stage_steps", "volume_fraction", "coordination", "lx", "ly", "lz"]
+    assert branched[cols].equals(scratch[cols])
+    a = healdem.Scene.load(str(scratch_dir / "tablet.hdem"))
+    b = healdem.Scene.load(str(tmp_path / "branch" / "tablet.hdem"))
+    assert same_state(a, b)
+    with pytest.raises(ValueError, match="change.*stages from the first on"):
+        tablet.branch(out, tmp_path / "other", seed=5)

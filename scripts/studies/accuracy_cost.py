@@ -1,0 +1,366 @@
+#!/usr/bin/python3
+"""What accuracy costs in time: each economy alone against the paper's settings, for the Fig. 8
+no-healing and fast-healing compressions of the paper-size tablet, with the scatter over three
+independently prepared tablets (seeds 1, 2, 3) as the yardstick (doc/accuracy-cost.md).
+
+    /usr/bin/python3 scripts/studies/accuracy_cost.py [--work DIR] [--out doc/results/accuracy_cost]
+        [--parts ref,dt,tau_cos,seeds,n,relax] [--workers 2] [--report-only]
+
+Parts (each one sweep, healdem.sweep, in WORK/<part>/; a rerun skips what is done and resumes
+what was interrupted, so Ctrl-C and a later rerun lose nothing):
+  ref      the reference: scripts/data/tablet_1728 (seed 1, the paper's protocol), τcos = 320, Δt = 5e-6
+  dt       Δt = tc/50, tc/20 and 0.9 × the stability bound (tc and the bound from the tablet)
+  tau_cos  τcos = 160, 80, 32, 8 µs
+  seeds    the reference settings on the seed 2 and seed 3 tablets: the scatter
+  n        N = 216, 512, 1000, 1728, 4096, prepared by the sweep with the relaxation stopped when
+           quiet (relax_quiet = 1e-22), seed 1
+  relax    the N = 1728 tablet of part n branched after its release with relax_quiet = 1e-20 and
+           1e-24 (tablet.branch): the quiet threshold's effect
+  records  no runs: the reference's series read every 2, 5 and 10 records (what the recording
+           interval changes; records do not change the dynamics)
+The report is written from whatever is done: OUT/accuracy_cost.csv (one row per run: its
+economy, metrics, errors against the reference and wall clock), OUT/pareto.png (error against
+wall clock, log axes, with the Pareto front) and OUT/summary.json (the scatter, the settings
+that keep every error under 1 %, 5 %, 10 % and under the scatter, the cost of the paper's
+studies). The whole study is about 9 core-hours on the 2-core VM; `--smoke` runs every part at
+toy size in a minute (for the tests).
+"""
+import argparse
+import json
+import math
+import pathlib
+import sys
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "scripts"))
+import healdem  # noqa: E402
+from fig8 import CASES as FIG8, FIXED  # noqa: E402
+from healdem import compression, sweep, tablet  # noqa: E402
+from healdem.io import atomic_path, write_json  # noqa: E402
+
+CASES = {name: {**FIXED, **FIG8[name][0]} for name in ("none", "fast")}
+METRICS = ["sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events"]
+TABLET_METRICS = ["volume_fraction", "coordination", "L0"]
+PARTS = ["ref", "dt", "tau_cos", "seeds", "n", "relax", "records"]
+
+
+class Setup:
+    """The study's sizes: the paper's, or toy ones (--smoke)."""
+
+    def __init__(self, smoke, work):
+        self.smoke = smoke
+        self.work = pathlib.Path(work)
+        if smoke:
+            short = dict(t_max1=3.0, t_max2=3.0, t0=1.0, tr1=2.0, tr2=0.5, tr3=0.5)
+            self.prepare = dict(n=64, **short)
+            self.seed_tablets = {s: self.work / "tablets" / f"seed{s}" for s in (1, 2, 3)}
+            for s, folder in self.seed_tablets.items():
+                tablet.prepare(folder, progress=False, **self.prepare, seed=s)
+            self.compression = dict(tau_cos=8.0, strain=0.01)
+            self.tau_cos = [4.0]
+            self.n = [27, 64]
+            self.quiet, self.quiets = 1e-20, [1e-18]
+        else:
+            self.prepare = {}
+            self.seed_tablets = {1: ROOT / "scripts/data/tablet_1728", 2: ROOT / "scripts/data/tablet_1728_seed2",
+                                 3: ROOT / "scripts/data/tablet_1728_seed3"}
+            self.compression = {}
+            self.tau_cos = [160.0, 80.0, 32.0, 8.0]
+            self.n = [216, 512, 1000, 1728, 4096]
+            self.quiet, self.quiets = 1e-22, [1e-20, 1e-24]
+
+    def runs(self, **change):
+        return [{**CASES[c], **self.compression, **change} for c in CASES]
+
+
+def time_scales(folder):
+    """tc, the stability bound and the tablet's dt [µs] for the fast-healing compression (its
+    stiffest reachable branch includes the healed adhesion)."""
+    s, params = tablet.load_tablet(folder)
+    p = compression.CompressionParams(**{k: v for k, v in CASES["fast"].items()})
+    compression.setup(s, p, params)
+    ts = s.time_step()
+    return {"tc": ts["tc"], "dt_stable": ts["dt_stable"], "dt": s.dt}
+
+
+def _sweep(part, su, runs, workers, **where):
+    return sweep.run(su.work / part, runs=runs, workers=workers, **where)
+
+
+def _case_of(row):
+    return "none" if row["healing"] == "none" else "fast"
+
+
+def run_parts(su, parts, workers):
+    """Run (or resume) the parts; returns {part: its sweep table}."""
+    ref_tablet = su.seed_tablets[1]
+    done = {}
+    if "ref" in parts:
+        done["ref"] = _sweep("ref", su, su.runs(), workers, tablet=ref_tablet)
+    if "dt" in parts:
+        ts = time_scales(ref_tablet)
+        dts = sorted({round(ts["tc"] / 50, 9), round(ts["tc"] / 20, 9), round(0.9 * ts["dt_stable"], 9)})
+        dts = [d for d in dts if d <= 0.9 * ts["dt_stable"] and d > ts["dt"]]
+        done["dt"] = _sweep("dt", su, [r for d in dts for r in su.runs(dt=d)], workers, tablet=ref_tablet)
+    if "tau_cos" in parts:
+        done["tau_cos"] = _sweep("tau_cos", su, [r for t in su.tau_cos for r in su.runs(tau_cos=t)], workers,
+                                 tablet=ref_tablet)
+    if "seeds" in parts:
+        tables = [_sweep(f"seed{s}", su, su.runs(), workers, tablet=su.seed_tablets[s]) for s in (2, 3)]
+        for s, t in zip((2, 3), tables):
+            t.insert(1, "seed", s)
+        import pandas as pd
+
+        done["seeds"] = pd.concat(tables, ignore_index=True)
+    if "n" in parts:
+        runs = [{**r, "n": n} for n in su.n for r in su.runs()]
+        done["n"] = _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
+    if "relax" in parts:
+        import pandas as pd
+
+        base = _n_tablet(su, 1728 if not su.smoke else su.n[-1])
+        tables = []
+        for q in su.quiets:
+            folder = su.work / "relax" / "tablets" / f"relax_quiet={q:g}"
+            params = tablet.branch(base, folder, relax_quiet=q)
+            tablet.prepare(folder, progress=True, **{k: params[k] for k in ("n", "seed")},
+                           **{k: v for k, v in params.items() if k not in ("n", "seed")})
+            t = _sweep(f"relax/q={q:g}", su, su.runs(), workers, tablet=folder)
+            t.insert(1, "relax_quiet", q)
+            tables.append(t)
+        done["relax"] = pd.concat(tables, ignore_index=True)
+    return done
+
+
+def _n_tablet(su, n):
+    """Part n's tablet folder of N = n (prepared by its sweep: WORK/n/sweep.json names it)."""
+    plan = su.work / "n" / "sweep.json"
+    folders = [r["tablet"] for r in json.loads(plan.read_text()) if r["params"].get("n") == n] if plan.exists() else []
+    if not folders or not (pathlib.Path(folders[0]) / "tablet.hdem").exists():
+        raise ValueError(f"part relax needs part n's N = {n} tablet: run part n first")
+    return pathlib.Path(folders[0])
+
+
+def tablet_row(folder):
+    """ν, C and L0 of a tablet (its last stage) and the preparation's wall clock [s]."""
+    import pandas as pd
+
+    st = pd.read_csv(pathlib.Path(folder) / "stages.csv")
+    last = st.iloc[-1]
+    return {"volume_fraction": last["volume_fraction"], "coordination": last["coordination"], "L0": last["lx"],
+            "prep_wall_clock_s": float(st["wall_clock_s"].sum()), "prep_steps": int(st["stage_steps"].sum())}
+
+
+def collect(su):
+    """Every finished run of every part as one DataFrame, from the sweep tables on disk."""
+    import pandas as pd
+
+    rows = []
+
+    def add(part, folder, economy, column, tab, **extra):
+        if not (folder / "sweep.csv").exists():
+            return
+        t = healdem.load_sweep(folder)
+        tab_info = tablet_row(tab)
+        for _, r in t[t["status"] == "done"].iterrows():
+            rows.append({"part": part, "economy": economy,
+                         "value": r[column] if column in r else extra.get("value", float("nan")),
+                         "case": _case_of(r), **{m: r[m] for m in METRICS}, **tab_info, "steps": r["steps"],
+                         "wall_clock_s": r["wall_clock_s"], **extra})
+
+    w = su.work
+    add("ref", w / "ref", "reference", "dt", tab=su.seed_tablets[1], value=0)
+    add("dt", w / "dt", "Δt [µs]", "dt", tab=su.seed_tablets[1])
+    add("tau_cos", w / "tau_cos", "τcos [µs]", "tau_cos", tab=su.seed_tablets[1])
+    for s in (2, 3):
+        add("seeds", w / f"seed{s}", "seed", "seed", tab=su.seed_tablets[s], value=s)
+    if (w / "n" / "sweep.csv").exists():
+        for n in su.n:
+            try:
+                folder = _n_tablet(su, n)
+            except ValueError:
+                continue
+            t = healdem.load_sweep(w / "n")
+            for _, r in t[(t["status"] == "done") & (t["n"] == n)].iterrows():
+                rows.append({"part": "n", "economy": "N", "value": n, "case": _case_of(r),
+                             **{m: r[m] for m in METRICS}, **tablet_row(folder), "steps": r["steps"],
+                             "wall_clock_s": r["wall_clock_s"]})
+    for q in su.quiets:
+        add("relax", w / "relax" / f"q={q:g}", "relax_quiet", "relax_quiet",
+            tab=w / "relax" / "tablets" / f"relax_quiet={q:g}", value=q)
+    frame = pd.DataFrame(rows)
+    if len(frame):
+        frame = pd.concat([frame, records_rows(su, frame)], ignore_index=True)
+    return frame
+
+
+def records_rows(su, frame):
+    """The reference's series read every k-th record: the summary a coarser recording gives."""
+    import pandas as pd
+
+    rows = []
+    ref = frame[frame["part"] == "ref"]
+    if not len(ref) or not (su.work / "ref" / "sweep.csv").exists():
+        return pd.DataFrame(rows)
+    t = healdem.load_sweep(su.work / "ref")
+    for _, r in t[t["status"] == "done"].iterrows():
+        series, summary = healdem.load_results(su.work / "ref" / r["folder"] / "result")
+        p = compression.CompressionParams(**summary["params"]["compression"])
+        s, params = tablet.load_tablet(su.seed_tablets[1])
+        refv = compression.setup(s, p, params)
+        for k in (2, 5, 10):
+            sub = series.iloc[::k].reset_index(drop=True)
+            summ = compression.summarize(sub, p, refv)
+            rows.append({"part": "records", "economy": "record_every [steps]", "value": k * p.record_every,
+                         "case": _case_of(r), **{m: summ[m] for m in METRICS}, **tablet_row(su.seed_tablets[1]),
+                         "steps": r["steps"], "wall_clock_s": r["wall_clock_s"]})
+    return pd.DataFrame(rows)
+
+
+def errors(frame):
+    """Relative errors [-] of each metric (and of the tablet's) against the reference run of the
+    same case, the largest of them (`error`), and the speed-up of the run's wall clock."""
+    frame = frame.copy()
+    ref = frame[frame["part"] == "ref"].set_index("case")
+    for m in METRICS + TABLET_METRICS:
+        base = frame["case"].map(ref[m])
+        frame[f"err_{m}"] = ((frame[m] - base) / base).abs()
+    frame.loc[frame["case"] == "none", "err_healing_events"] = float("nan")  # no healing: 0 / 0
+    frame.loc[frame["case"] == "none", "err_xi_max"] = float("nan")
+    frame["error"] = frame[[f"err_{m}" for m in METRICS + TABLET_METRICS]].max(axis=1, skipna=True)
+    frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["wall_clock_s"]
+    return frame
+
+
+def scatter(frame):
+    """The sample-to-sample scatter of each metric and case: the standard deviation over the
+    seed-1 reference and the seeds part, relative to their mean."""
+    out = {}
+    for case in CASES:
+        rows = frame[((frame["part"] == "ref") | (frame["part"] == "seeds")) & (frame["case"] == case)]
+        if len(rows) < 3:
+            continue
+        out[case] = {m: float(rows[m].std(ddof=1) / abs(rows[m].mean())) for m in METRICS + TABLET_METRICS
+                     if rows[m].mean() != 0}
+    return out
+
+
+def pareto(points):
+    """Indices of the points (wall clock, error) that no other beats on both."""
+    front, best = [], math.inf
+    for i, (t, e) in sorted(enumerate(points), key=lambda x: (x[1][0], x[1][1])):
+        if e < best:
+            front.append(i)
+            best = e
+    return front
+
+
+def figure(frame, out):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(CASES), figsize=(11, 4.2), sharey=True)
+    markers = dict(dt="o", tau_cos="s", seeds="*", n="^", relax="D", records="x")
+    for ax, case in zip(axes, CASES):
+        rows = frame[(frame["case"] == case) & (frame["part"] != "ref")]
+        floor = 1e-5  # an error of 0 drawn at the floor
+        for part, g in rows.groupby("part"):
+            ax.scatter(g["wall_clock_s"], g["error"].clip(lower=floor), marker=markers.get(part, "."), label=part)
+            for _, r in g.iterrows():
+                ax.annotate(f"{r['value']:g}", (r["wall_clock_s"], max(r["error"], floor)), fontsize=6,
+                            xytext=(3, 3), textcoords="offset points")
+        ref = frame[(frame["part"] == "ref") & (frame["case"] == case)]
+        for t in ref["wall_clock_s"]:
+            ax.axvline(t, color="k", lw=0.8, ls=":", label="reference")
+        econ = rows[rows["part"] != "seeds"]
+        pts = list(zip(econ["wall_clock_s"], econ["error"].clip(lower=floor)))
+        front = sorted((pts[i] for i in pareto(pts)))
+        if front:
+            ax.plot(*zip(*front), "k-", lw=0.8, alpha=0.6, label="Pareto front")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel("wall clock of the compression [s]")
+        ax.set_title(f"{FIG8[case][2]}", fontsize=9)
+        ax.grid(alpha=0.3, which="both")
+    axes[0].set_ylabel("largest relative error against the reference")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, dpi=120, format="png")
+    plt.close(fig)
+
+
+def choices(frame, spread):
+    """For each case and error bound, the fastest economy within it."""
+    out = {}
+    for case in CASES:
+        rows = frame[(frame["case"] == case) & ~frame["part"].isin(["ref", "seeds"])]
+        bounds = {"1%": 0.01, "5%": 0.05, "10%": 0.10}
+        if case in spread:
+            bounds["scatter"] = None
+        out[case] = {}
+        for name, b in bounds.items():
+            if b is None:  # every metric's error below that metric's scatter
+                ok = rows[[all(not (r[f"err_{m}"] >= spread[case].get(m, math.inf)) for m in METRICS + TABLET_METRICS)
+                           for _, r in rows.iterrows()]]
+            else:
+                ok = rows[rows["error"] < b]
+            if len(ok):
+                best = ok.sort_values("wall_clock_s").iloc[0]
+                out[case][name] = {"part": best["part"], "value": best["value"], "error": best["error"],
+                                   "speedup": best["speedup"]}
+    return out
+
+
+def report(su, out):
+    frame = collect(su)
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    if not len(frame) or not (frame["part"] == "ref").any():
+        print("no reference run done yet: nothing to report")
+        return None
+    frame = errors(frame)
+    with atomic_path(out / "accuracy_cost.csv") as tmp:
+        frame.to_csv(tmp, index=False, float_format="%.6g")
+    spread = scatter(frame)
+    write_json(out / "summary.json", {"scatter": spread, "choices": choices(frame, spread),
+                                      "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
+                                      "healdem": compression.version()})
+    figure(frame, out / "pareto.png")
+    cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "speedup"]
+    print(frame[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
+    return frame
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
+                                 formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    ap.add_argument("--work", default=str(pathlib.Path.home() / "healdem-studies" / "accuracy_cost"),
+                    help="folder of the study's sweeps (large: results folders with series)")
+    ap.add_argument("--out", default=str(ROOT / "doc" / "results" / "accuracy_cost"), help="the report's folder")
+    ap.add_argument("--parts", default=",".join(p for p in PARTS if p != "records"),
+                    help=f"comma-separated, of {PARTS} (records needs no runs: it is always reported)")
+    ap.add_argument("--workers", type=int, default=2, help="runs side by side")
+    ap.add_argument("--report-only", action="store_true", help="run nothing: report what is done")
+    ap.add_argument("--smoke", action="store_true", help="every part at toy size (tests)")
+    a = ap.parse_args(argv)
+    parts = [p for p in a.parts.split(",") if p]
+    bad = sorted(set(parts) - set(PARTS))
+    if bad:
+        ap.error(f"--parts {bad} unknown: valid parts are {PARTS}")
+    su = Setup(a.smoke, a.work)
+    try:
+        if not a.report_only:
+            run_parts(su, parts, a.workers)
+    except KeyboardInterrupt:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    finally:
+        report(su, a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,33 @@
+"""The accuracy-cost study (scripts/studies/accuracy_cost.py) at toy size: every part runs through
+the sweep machinery, the report tables every run against the reference and draws the plot."""
+import json
+import pathlib
+import sys
+
+import pandas as pd
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+
+
+def test_the_accuracy_cost_study_runs_every_part_and_reports_them(tmp_path, monkeypatch):
+    monkeypatch.syspath_prepend(str(ROOT / "scripts" / "studies"))
+    import accuracy_cost
+
+    out = tmp_path / "out"
+    assert accuracy_cost.main(["--smoke", "--work", str(tmp_path / "work"), "--out", str(out)]) == 0
+    table = pd.read_csv(out / "accuracy_cost.csv")
+    assert set(table["part"]) == set(accuracy_cost.PARTS)
+    assert set(table["case"]) == {"none", "fast"}
+    ref = table[table["part"] == "ref"]
+    assert len(ref) == 2 and (ref["error"] == 0).all() and (ref["speedup"] == 1).all()
+    # A larger Δt takes fewer steps; a faster compression too.
+    dt = table[table["part"] == "dt"]
+    assert (dt["steps"] < ref["steps"].max()).all()
+    assert (table[table["part"] == "tau_cos"]["steps"] < ref["steps"].max()).all()
+    # The relaxation's economy: its tablet ended its relaxation early (quiet).
+    stages = pd.read_csv(next((tmp_path / "work" / "relax" / "tablets").glob("*")) / "stages.csv")
+    assert "quiet" in set(stages["ended_by"].iloc[3:])
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary["scatter"]) == {"none", "fast"}
+    assert (out / "pareto.png").stat().st_size > 10_000
+    del sys.modules["accuracy_cost"]

@@ -42,6 +42,7 @@ struct PairView {
     Real* deltaMax;
     NormalSnapshot* snapshot;       // null unless an engine asked for the law's values (healing)
     const HealPhys* unitPhys;       // per material pair (Ip2 with a12 = 1)
+    const HealPhys* onlyPhys;       // every particle of one material: its pair's (else null)
     std::size_t nMat;
     Real dt;
 };
@@ -113,14 +114,16 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& 
 }
 
 PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vector<Real>& slope,
-                  const std::vector<Vector3r>& shift, const std::vector<HealPhys>& unitPhys, std::size_t nMat) {
+                  const std::vector<Vector3r>& shift, const std::vector<HealPhys>& unitPhys, std::size_t nMat,
+                  std::int32_t onlyMaterial) {
     Particles& p = s.particles;
     ContactStore& c = s.contacts;
     return PairView{c.pairs.data(), p.pos.data(), p.vel.data(), p.angVel.data(),
                     s.cell.enabled ? shift.data() : nullptr, p.radius.data(), p.kc.data(), deltaStar.data(),
                     slope.data(), p.material.data(), p.force.data(), p.torque.data(),
                     c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(),
-                    c.snapshot.empty() ? nullptr : c.snapshot.data(), unitPhys.data(), nMat, s.dt};
+                    c.snapshot.empty() ? nullptr : c.snapshot.data(), unitPhys.data(),
+                    onlyMaterial >= 0 ? &unitPhys[onlyMaterial * (nMat + 1)] : nullptr, nMat, s.dt};
 }
 
 // One thread: no cross entries; j's side goes straight to j.
@@ -197,9 +200,9 @@ struct Batch {
         if (Fx::friction) kt[l] = u.kt, gt[l] = u.gamma_t, mu[l] = u.mu;
     }
     // With one material every lane's constants are the same: set once, never staged.
-    explicit Batch(const PairView& v) : uniform(v.nMat == 1) {
+    explicit Batch(const PairView& v) : uniform(v.onlyPhys != nullptr) {
         if (uniform)
-            for (std::size_t l = 0; l < W; ++l) constants(l, v.unitPhys[0]);
+            for (std::size_t l = 0; l < W; ++l) constants(l, *v.onlyPhys);
     }
     const bool uniform;
 
@@ -338,6 +341,58 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
     }
 }
 
+// The wall contacts a batch of lanes::kWidth at a time: each touching contact's geometry
+// (Ig2_Wall_Sphere_ScGeom, an axis normal) and constants staged, the law in vector registers,
+// then the forces added contact by contact in (wall, particle) order, as the scalar loop adds them.
+template <class Fx>
+struct WallBatch {
+    static constexpr std::size_t W = lanes::kWidth;
+    using B = lanes::Batch;
+    alignas(64) Real delta[W], nx[W], ny[W], nz[W], dd[W], vtx[W], vty[W], vtz[W];
+    alignas(64) Real k1[W], kt[W], gn[W], gt[W], mu[W], ds[W], sl[W], kc[W], dm[W], xix[W], xiy[W], xiz[W];
+    alignas(64) Real fn[W], ftx[W], fty[W], ftz[W];
+    Real armI[W];
+    std::size_t i[W], wall[W];
+    Real* load[W];
+
+    static B at(const Real* a) { return B::load_aligned(a); }
+    static lanes::V3<B> at3(const Real* x, const Real* y, const Real* z) { return {at(x), at(y), at(z)}; }
+
+    HEALDEM_INLINE void take(std::size_t l, std::size_t w, std::size_t ii, Real* ld, const ScGeom& g,
+                             const HealPhys& p, Real kcw, const HealHistory& h) {
+        i[l] = ii, wall[l] = w, load[l] = ld, armI[l] = g.armI;
+        delta[l] = g.delta, dd[l] = g.deltaDot;
+        nx[l] = g.normal[0], ny[l] = g.normal[1], nz[l] = g.normal[2];
+        vtx[l] = g.vt[0], vty[l] = g.vt[1], vtz[l] = g.vt[2];
+        k1[l] = p.k1, gn[l] = p.gamma_n, ds[l] = p.deltaStar, sl[l] = p.plasticSlope, kc[l] = kcw;
+        dm[l] = h.deltaMax;
+        if (Fx::friction) {
+            kt[l] = p.kt, gt[l] = p.gamma_t, mu[l] = p.mu;
+            xix[l] = h.xi[0], xiy[l] = h.xi[1], xiz[l] = h.xi[2];
+        }
+    }
+    HEALDEM_INLINE void pad(std::size_t used) {  // lanes past `used` repeat lane 0 (not read)
+        for (std::size_t l = used; l < W; ++l) {
+            Real* all[] = {delta, nx, ny, nz, dd, vtx, vty, vtz, k1, kt, gn, gt, mu, ds, sl, kc, dm, xix, xiy, xiz};
+            for (Real* a : all) a[l] = a[0];
+        }
+    }
+    HEALDEM_INLINE void compute(Real dt) {
+        lanes::Contact<B> c;
+        c.delta = at(delta), c.deltaDot = at(dd), c.normal = at3(nx, ny, nz), c.vt = at3(vtx, vty, vtz);
+        c.k1 = at(k1), c.gammaN = at(gn), c.deltaStar = at(ds), c.slope = at(sl), c.kc = at(kc), c.deltaMax = at(dm);
+        lanes::normal<Fx>(c);
+        c.deltaMax.store_aligned(dm);
+        c.fn.store_aligned(fn);
+        if (Fx::friction) {
+            c.kt = at(kt), c.gammaT = at(gt), c.mu = at(mu), c.xi = at3(xix, xiy, xiz);
+            lanes::tangential<Fx>(c, B(dt));
+            c.xi.x.store_aligned(xix), c.xi.y.store_aligned(xiy), c.xi.z.store_aligned(xiz);
+            c.ft.x.store_aligned(ftx), c.ft.y.store_aligned(fty), c.ft.z.store_aligned(ftz);
+        }
+    }
+};
+
 }  // namespace
 
 void InteractionLoop::start(Scene& scene) {
@@ -352,6 +407,11 @@ void InteractionLoop::start(Scene& scene) {
     // needs δf: a NaN makes any reader of the loop's constants that would want it fail loudly
     // instead of reading the value for a12 = 1.
     for (HealPhys& u : unitPhys_) u.deltaF = std::numeric_limits<Real>::quiet_NaN();
+    // Materials are set between runs: a run whose particles share one needs no per-pair lookup.
+    const auto& mat = scene.particles.material;
+    onlyMaterial_ = !mat.empty() && std::all_of(mat.begin(), mat.end(), [&](std::int32_t m) { return m == mat[0]; })
+                        ? mat[0]
+                        : -1;
     refreshPairConstants(scene);
     crossed_.assign(scene.threads, 0);
     plan_.invalidate();  // the run starts with equal shares (Scene::run)
@@ -418,7 +478,7 @@ void InteractionLoop::checkInitialOverlaps(Scene& scene) const {
     // A virgin contact (no history) deeper than δ* is a placement error, not physics.
     const Particles& p = scene.particles;
     ContactStore& c = scene.contacts;
-    const PairView v = makeView(scene, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_);
+    const PairView v = makeView(scene, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_, onlyMaterial_);
     for (std::size_t k = 0; k < c.size(); ++k) {
         if (c.deltaMax[k] > 0) continue;
         const Pair& pr = c.pairs[k];
@@ -493,7 +553,7 @@ void InteractionLoop::step(Scene& s) {
     } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] { plan_.make(s, c.version); })) {
         return;
     }
-    const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_);
+    const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_, onlyMaterial_);
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
     if (team == 1) {
@@ -539,6 +599,32 @@ void InteractionLoop::wallForces(Scene& s) {
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     const Scene::Range r = s.owned();
+    // The law's force on particle i from wall w (the scalar law's order of additions).
+    auto apply = [&](std::size_t w, std::size_t i, Real fn, const Vector3r& n, const Vector3r& ft, Real arm)
+        __attribute__((always_inline)) {
+        p.force[i] += fn * n;
+        if (Fx::friction) {
+            p.force[i] += ft;
+            p.torque[i] -= arm * cross(n, ft);
+        }
+        (void)w;
+    };
+    WallBatch<Fx> b;
+    std::size_t used = 0;
+    auto flush = [&] {
+        b.pad(used);
+        b.compute(s.dt);
+        for (std::size_t l = 0; l < used; ++l) {
+            const std::size_t w = b.wall[l], i = b.i[l];
+            WallContacts& wc = s.wallContacts[w];
+            wc.deltaMax[i] = b.dm[l];
+            if (tang) wc.xi[i] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
+            const Vector3r ft = Fx::friction ? Vector3r(b.ftx[l], b.fty[l], b.ftz[l]) : Vector3r::Zero();
+            apply(w, i, b.fn[l], Vector3r(b.nx[l], b.ny[l], b.nz[l]), ft, b.armI[l]);
+            *b.load[l] = b.fn[l];
+        }
+        used = 0;
+    };
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
         const Wall& wall = s.walls[w];
         WallContacts& wc = s.wallContacts[w];
@@ -564,17 +650,20 @@ void InteractionLoop::wallForces(Scene& s) {
             const HealPhys phys =
                 scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
             HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
-            LudingForce lf;
-            Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, Fx::adhesion ? wall.kc : Real(0), s.dt, h, lf);
-            storeHistory(wc.deltaMax, wc.xi, i, tang, h);
-            p.force[i] += lf.fn * g.normal;
-            if (Fx::friction) {
-                p.force[i] += lf.ft;
-                p.torque[i] -= g.armI * cross(g.normal, lf.ft);
+            const Real kc = Fx::adhesion ? wall.kc : Real(0);
+            if (vectorised) {
+                b.take(used++, w, i, &load, g, phys, kc, h);
+                if (used == WallBatch<Fx>::W) flush();
+                continue;
             }
+            LudingForce lf;
+            Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
+            storeHistory(wc.deltaMax, wc.xi, i, tang, h);
+            apply(w, i, lf.fn, g.normal, lf.ft, g.armI);
             load = lf.fn;
         }
     }
+    if (used) flush();
 }
 
 void InteractionLoop::sumWallLoads(Scene& s) {

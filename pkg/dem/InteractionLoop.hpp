@@ -66,6 +66,7 @@ private:
     Kernel kernel_ = nullptr;
     std::string kernelName_;
     std::size_t nMat_ = 0;
+    std::int32_t onlyMaterial_ = -1;      // the material of every particle of this run, or -1
     std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2; δf left NaN)
     std::vector<HealPhys> unitWallPhys_;  // per (wall, material), for a12 = 1
     // δ* and (k2-k1)/δ* of each candidate pair (they depend on its a12) and its image offset,

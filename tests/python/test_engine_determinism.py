@@ -163,3 +163,28 @@ def test_the_vectorised_pair_loop_gives_the_numbers_of_the_one_pair_at_a_time_lo
     assert_identical(a, b)
     assert np.array_equal(a["delta_max"], b["delta_max"]) and np.array_equal(a["healed"], b["healed"])
     assert a["healed"].any()  # the healing engine read the loop's snapshots and healed
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_the_vectorised_wall_contacts_give_the_numbers_of_the_one_at_a_time_loop(threads, monkeypatch):
+    """Six pressure walls driven onto a moving packing, adhesive (kc_wall = 20 k2) and frictional:
+    the wall contacts a vector register at a time (InteractionLoop.vectorised) give the numbers of
+    one at a time, to the last bit, on 1 and 2 threads."""
+    monkeypatch.setenv("HEALDEM_CROWDING", "never")
+
+    def run(vectorised):
+        s = lattice_in_box(5, gap=0.05, velocity=0.02)
+        for w in s.walls:
+            w.kc, w.mu = 100.0, 0.5
+            w.set_pressure(healdem.Schedule.cosine_ramp(0.0, 2.0, 0.0, 0.01))
+        s.engines = engines(damping=healdem.BackgroundDamping())
+        s.engines[2].vectorised = vectorised
+        s.threads = threads
+        s.run(4000)
+        return snapshot(s) | {"torque": s.torque.copy(), "walls": [(w.position, w.load, w.contacts) for w in s.walls]}
+
+    a, b = run(False), run(True)
+    assert_identical(a, b)
+    assert np.array_equal(a["torque"], b["torque"]) and a["walls"] == b["walls"]
+    assert all(contacts > 0 for _, _, contacts in a["walls"])  # every wall touches the packing
+    assert np.abs(a["torque"]).max() > 0  # the walls' friction turned particles

@@ -83,7 +83,7 @@ bool withField(const std::string& name, Fn&& fn) {
 
 template <class T>
 void loadFields(StateReader& r, const std::string& group, T& o) {
-    if (!r.next(group + ".fields")) {  // format 1
+    if (r.version() == 1) {  // format 1 (in format 2 a group without its count is refused, naming it)
         for (const char* name : format1Fields(r, group))
             if (!withField<T>(name, [&](const FieldInfo& f, auto m) { field_state::load(r, group + "." + name, o.*m, f); }))
                 r.fail(group + "." + name + ": a format 1 field this healdem no longer has");

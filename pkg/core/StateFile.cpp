@@ -6,11 +6,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <ctime>
 #include <cstring>
-#include <fstream>
-#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -118,28 +118,57 @@ void StateReader::fail(const std::string& what) const {
     throw std::runtime_error("state file " + path_ + " refused: " + what);
 }
 
+namespace {
+// Reads up to n bytes at the file's position into out; returns how many it read.
+std::size_t readSome(int fd, char* out, std::size_t n) {
+    std::size_t done = 0;
+    while (done < n) {
+        const ssize_t k = ::read(fd, out + done, n - done);
+        if (k < 0 && errno == EINTR) continue;
+        if (k <= 0) break;
+        done += static_cast<std::size_t>(k);
+    }
+    return done;
+}
+}  // namespace
+
 StateReader::StateReader(const std::string& path) : path_(path) {
+    // The header is read and checked against the file's size before the body is read: what is
+    // allocated is the size of a regular file that announces it, never what a device, a pipe or a
+    // lying header would give (opened without blocking: a FIFO without a writer is refused too).
+    const int fd = ::open(path.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (fd < 0) throw std::runtime_error("state file " + path + ": cannot open: " + std::strerror(errno));
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
     struct stat st;
-    if (::stat(path.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+    if (::fstat(fd, &st) != 0) throw std::runtime_error("state file " + path + ": cannot stat: " + std::strerror(errno));
+    if (S_ISDIR(st.st_mode))
         throw std::runtime_error("state file " + path + ": is a directory, not a state file (give the path of a "
                                  "file written by Scene.save)");
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("state file " + path + ": cannot open: " + std::strerror(errno));
-    std::ostringstream ss;
-    ss << in.rdbuf();
-    buf_ = ss.str();
+    if (!S_ISREG(st.st_mode))
+        fail("not a regular file (a device, a pipe or a socket): give the path of a file written by Scene.save");
+    const std::size_t size = static_cast<std::size_t>(st.st_size);
     const std::size_t head = sizeof kMagic + 4 + 8;
+    buf_.resize(std::min(size, head));
+    buf_.resize(readSome(fd, buf_.data(), buf_.size()));
     if (buf_.size() < sizeof kMagic || std::memcmp(buf_.data(), kMagic, sizeof kMagic) != 0)
         fail("not a healdem state file (bad magic)");
-    if (buf_.size() < head + 8) fail("truncated (" + std::to_string(buf_.size()) + " bytes)");
+    if (buf_.size() < head || size < head + 8) fail("truncated (" + std::to_string(size) + " bytes)");
     version_ = get<std::uint32_t>(buf_, sizeof kMagic);
     if (version_ < 1 || version_ > kStateFormatVersion)
         fail("format version " + std::to_string(version_) + ", this healdem reads versions 1 to " +
              std::to_string(kStateFormatVersion));
     const auto body = get<std::uint64_t>(buf_, sizeof kMagic + 4);
-    if (buf_.size() != head + body + 8)
-        fail("truncated or padded: " + std::to_string(buf_.size()) + " bytes, the header announces " +
-             std::to_string(head + body + 8));
+    if (body != size - head - 8)  // no overflow: size >= head + 8
+        fail("truncated or padded: " + std::to_string(size) + " bytes, the header announces " +
+             (body > UINT64_MAX - head - 8 ? "more than 2^64" : std::to_string(head + body + 8)));
+    buf_.resize(size);
+    const std::size_t got = head + readSome(fd, buf_.data() + head, size - head);
+    if (got != size)
+        fail("truncated while it was read (" + std::to_string(got) + " of " + std::to_string(size) +
+             " bytes): is another process writing it?");
     if (get<std::uint64_t>(buf_, head + body) != fnv1a(buf_.data(), head + body))
         fail("checksum mismatch (the file is corrupt)");
     pos_ = head;

@@ -130,12 +130,22 @@ class TabletParams:
 
     def __post_init__(self):
         need_types(self)
+        for f in dataclasses.fields(self):  # first: a NaN or an infinity is named as itself, never a neighbour
+            if f.type in ("float", float):
+                need(self, math.isfinite(getattr(self, f.name)), f.name, "a finite number")
         need(self, _integer(self.n) and self.n >= 2, "n", "an integer >= 2")
         need(self, _integer(self.seed), "seed", "an integer")
         need(self, self.radius_min > 0, "radius_min", "> 0 mm")
         need(self, self.radius_min < self.radius_mean, "radius_min", f"< radius_mean = {self.radius_mean} mm")
         need(self, self.radius_max > self.radius_mean, "radius_max", f"> radius_mean = {self.radius_mean} mm")
         need(self, self.radius_std >= 0, "radius_std", ">= 0 mm")
+        # The radii are drawn from N(radius_mean, radius_std) until inside the cut-offs: a spread
+        # that keeps under 1 draw in 1000 would draw (nearly) forever.
+        keep = 1.0 if self.radius_std == 0 else 0.5 * (
+            math.erf((self.radius_max - self.radius_mean) / (math.sqrt(2) * self.radius_std)) -
+            math.erf((self.radius_min - self.radius_mean) / (math.sqrt(2) * self.radius_std)))
+        need(self, keep >= 1e-3, "radius_std", f"small enough that N(radius_mean, radius_std) falls between the "
+             f"cut-offs radius_min and radius_max at least once in 1000 draws (it does {keep:.3g} of the time)")
         need(self, self.lattice_gap > 0, "lattice_gap", "> 0 (the lattice must leave every particle free)")
         for name in ("velocity_std", "kt", "gamma_n", "gamma_t", "gamma_b", "gamma_br", "mu", "kc_ratio",
                      "kc_wall_ratio", "mu_wall_x", "t_rise1", "t_rise2"):
@@ -145,7 +155,8 @@ class TabletParams:
         need(self, 0 < self.k1 < self.k2, "k1", f"0 < k1 < k2 = {self.k2}")
         need(self, 0 < self.p0_ratio < 1, "p0_ratio", "0 < p0_ratio < 1")
         need(self, self.tr1 >= self.t0, "tr1", f">= t0 = {self.t0} µs (it counts from the start of the release)")
-        need(self, self.tr2 >= 0 and self.tr3 >= 0, "tr2", ">= 0 µs (and tr3 too)")
+        need(self, self.tr2 >= 0, "tr2", ">= 0 µs")
+        need(self, self.tr3 >= 0, "tr3", ">= 0 µs")
 
     @property
     def p0(self) -> float:
@@ -502,6 +513,10 @@ def load_tablet(folder) -> tuple[hd.Scene, dict]:
     params = read_json(d / "params.json").get("params")
     if not isinstance(params, dict):
         raise ValueError(f"{d / 'params.json'} holds no preparation parameters: {d} is not a tablet folder")
+    missing = [k for k in ("n", "k2", "radius_mean", "ps", "p0_ratio") if k not in params]  # what compressions read
+    if missing:
+        raise ValueError(f"{d / 'params.json'} lacks the preparation parameters {', '.join(missing)}: a tablet of "
+                         "another healdem, or an edited file; prepare the tablet again")
     s = hd.Scene.load(str(d / "tablet.hdem"))
     if len(s.walls) != 6:
         raise ValueError(f"{d / 'tablet.hdem'} is not a tablet: it has {len(s.walls)} walls, a tablet has six")

@@ -94,23 +94,51 @@ def _umask() -> int:
 
 
 def read_json(path) -> dict:
-    """A JSON file healdem wrote; a ValueError naming the file if it is unreadable or corrupt."""
+    """A JSON object healdem wrote; a ValueError naming the file if it is unreadable, corrupt or
+    not an object (a file of someone else's)."""
     path = pathlib.Path(path)
     try:
-        return json.loads(path.read_text())
+        data = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
         raise ValueError(f"{path} is unreadable or corrupt ({e}); remove it or the folder holding it") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path} is corrupt or not healdem's: it holds a JSON {type(data).__name__}, not an object; "
+                         "remove it or the folder holding it")
+    return data
+
+
+def read_table(path, columns=(), **kw):
+    """A CSV table healdem wrote (series.csv, sweep.csv) as a pandas DataFrame; a ValueError naming
+    the file if it is unreadable, empty, cut short (healdem's tables end with a newline, so a
+    copy cut mid-row is caught) or lacks one of `columns`."""
+    import pandas as pd
+
+    path = pathlib.Path(path)
+    try:
+        with open(path, "rb") as f:
+            f.seek(0, os.SEEK_END)
+            size = f.tell()
+            f.seek(max(size - 1, 0))
+            last = f.read(1)
+        if size == 0 or last != b"\n":
+            raise ValueError("it is empty" if size == 0 else "it is cut short (its last row has no end of line)")
+        table = pd.read_csv(path, float_precision="round_trip", **kw)
+    except (OSError, ValueError) as e:  # pandas' parser and decoding errors are ValueErrors
+        raise ValueError(f"{path} is unreadable or corrupt ({' '.join(str(e).split())}); remove it or the folder "
+                         "holding it") from None
+    missing = [c for c in columns if c not in table.columns]
+    if missing:
+        raise ValueError(f"{path} is not a table of healdem's: it has no column {', '.join(missing)}")
+    return table
 
 
 def load_results(path):
     """(series as a pandas DataFrame, summary as a dict, with its parameters under 'params') of a
-    results folder; a ValueError naming what is missing otherwise."""
-    import pandas as pd
-
+    results folder; a ValueError naming what is missing or corrupt otherwise."""
     path = pathlib.Path(path)
     for name in ("series.csv", "summary.json", "params.json"):
         if not (path / name).is_file():
             raise ValueError(f"{path} is not a results folder: it has no {name}")
     summary = read_json(path / "summary.json")
     summary["params"] = read_json(path / "params.json")
-    return pd.read_csv(path / "series.csv", float_precision="round_trip"), summary
+    return read_table(path / "series.csv", columns=("step", "strain", "stress")), summary

@@ -38,7 +38,7 @@ import traceback
 from . import compression
 from . import tablet as _tablet
 from .io import atomic_path, write_json
-from .results import check_writable, is_results, read_json
+from .results import check_writable, is_results, read_json, read_table
 
 __all__ = ["expand", "plan", "run", "load_sweep", "SweepFailed"]
 
@@ -477,9 +477,7 @@ def write_table(out, plans):
 
 def load_sweep(out):
     """SWEEP/sweep.csv as a pandas DataFrame (one row per run)."""
-    import pandas as pd
-
     path = pathlib.Path(out) / "sweep.csv"
     if not path.is_file():
         raise ValueError(f"{out} is not a sweep folder: it has no sweep.csv")
-    return pd.read_csv(path, float_precision="round_trip", keep_default_na=True)
+    return read_table(path, columns=("status", "folder"), keep_default_na=True)

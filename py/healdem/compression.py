@@ -22,7 +22,7 @@ import numpy as np
 
 from . import _healdem as hd
 from . import measure, parameters
-from .io import atomic_path, write_json
+from .io import atomic_path, exclusive, lock_beside, write_json
 from .results import check_writable, is_results, load_results, read_json, version, write_results
 from . import tablet as tablet_module
 from .tablet import P, T, load_tablet, need, need_types, run_options, tablet_identity
@@ -189,7 +189,22 @@ def compress(tablet, out, threads: int = 1, progress: bool = True, checkpoint_s:
 
     Everything is checked before the first byte is written (parameters, the tablet, what the
     motion can reach, dt, the folders); a results folder or partial run made from another tablet
-    or with other parameters is refused, never reported or continued."""
+    or with other parameters is refused, never reported or continued.
+
+    One process at a time writes a results folder: a second compress into the same `out` while
+    one runs is refused at once, naming the other's pid (the lock `.<out>.lock` beside it)."""
+    CompressionParams(**params)  # the cheap checks first: a refused call makes no folder
+    run_options(threads, checkpoint_s)
+    out = pathlib.Path(out)
+    if not is_results(out):
+        check_writable(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with exclusive(lock_beside(out), f"results folder {out}"):
+        return _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
+
+
+def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params):
+    """compress's body, run while it holds the results folder's lock."""
     import pandas as pd
 
     p = CompressionParams(**params)

@@ -9,7 +9,7 @@ import os
 import pathlib
 import tempfile
 
-__all__ = ["atomic_path", "json_text", "write_json"]
+__all__ = ["atomic_path", "exclusive", "json_text", "write_json"]
 
 
 @contextlib.contextmanager
@@ -32,6 +32,46 @@ def atomic_path(path):
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp)
         raise
+
+
+@contextlib.contextmanager
+def exclusive(path, what: str):
+    """Hold the lock file `path` (``.<folder>.lock`` beside the folder a process writes) while the
+    body runs: a second process asking for it meanwhile gets a ValueError naming `what` and the
+    holder's pid, at once. The lock is the kernel's (flock), so a killed holder never leaves a
+    folder locked; the file is removed when the body ends."""
+    import fcntl
+
+    path = pathlib.Path(path)
+    while True:
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise ValueError(f"{what} is being written by another process (pid {holder}) at this moment; wait for "
+                             "it to end, then run again (it resumes or returns the result)") from None
+        try:
+            if os.path.samestat(os.fstat(fd), os.stat(path)):
+                break  # the lock file in place, not one its last holder removed as it ended
+        except FileNotFoundError:
+            pass
+        os.close(fd)
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            os.unlink(path)
+        os.close(fd)
+
+
+def lock_beside(folder) -> pathlib.Path:
+    """The lock file of a folder a process writes: ``.<name>.lock`` beside it."""
+    folder = pathlib.Path(folder)
+    return folder.with_name(f".{folder.name}.lock")
 
 
 def _strict(x):

@@ -32,7 +32,7 @@ import numpy as np
 
 from . import _healdem as hd
 from . import measure, parameters
-from .io import atomic_path, write_json
+from .io import atomic_path, exclusive, lock_beside, write_json
 from .results import check_writable, read_json, version
 
 CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoints)
@@ -366,12 +366,23 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
 
     n, seed and every field of TabletParams (by keyword) set the preparation; threads [-] and
     checkpoint_s [s of wall-clock between checkpoints] do not change the result. Everything is
-    checked before the first byte is written: a refused call leaves nothing behind."""
-    import pandas as pd
-
+    checked before the first byte is written: a refused call leaves nothing behind. One process
+    at a time prepares a folder: a second one meanwhile is refused at once, naming the other's pid."""
     p = TabletParams(n=n, seed=seed, **params)
     run_options(threads, checkpoint_s)
     _probe(p)
+    out = pathlib.Path(out)
+    if not _is_tablet_folder(out):
+        check_writable(out, ours=_is_tablet_folder, what="tablet folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with exclusive(lock_beside(out), f"tablet folder {out}"):  # one process at a time prepares a folder
+        return _prepare(out, p, threads, progress, checkpoint_s)
+
+
+def _prepare(out, p, threads, progress, checkpoint_s):
+    """prepare's body, run while it holds the folder's lock."""
+    import pandas as pd
+
     folder = _Folder(out, p)
     done = folder.progress["done"]
     if len(done) == len(STAGES):

@@ -524,10 +524,6 @@ def load_tablet(folder) -> tuple[hd.Scene, dict]:
     params = read_json(d / "params.json").get("params")
     if not isinstance(params, dict):
         raise ValueError(f"{d / 'params.json'} holds no preparation parameters: {d} is not a tablet folder")
-    missing = [k for k in ("n", "k2", "radius_mean", "ps", "p0_ratio") if k not in params]  # what compressions read
-    if missing:
-        raise ValueError(f"{d / 'params.json'} lacks the preparation parameters {', '.join(missing)}: a tablet of "
-                         "another healdem, or an edited file; prepare the tablet again")
     s = hd.Scene.load(str(d / "tablet.hdem"))
     if len(s.walls) != 6:
         raise ValueError(f"{d / 'tablet.hdem'} is not a tablet: it has {len(s.walls)} walls, a tablet has six")
@@ -537,4 +533,8 @@ def load_tablet(folder) -> tuple[hd.Scene, dict]:
     if measure.touching_pairs(s).size == 0:
         raise ValueError(f"{d / 'tablet.hdem'} is not a tablet: no particle touches another (C = 0), so it "
                          "has no strength to measure")
+    missing = [k for k in ("n", "k2", "radius_mean", "ps", "p0_ratio") if k not in params]  # what compressions read
+    if missing:
+        raise ValueError(f"{d / 'params.json'} lacks the preparation parameters {', '.join(missing)}: a tablet of "
+                         "another healdem, or an edited file; prepare the tablet again")
     return s, params

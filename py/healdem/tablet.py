@@ -32,7 +32,7 @@ import numpy as np
 
 from . import _healdem as hd
 from . import measure, parameters
-from .io import atomic_path, write_json
+from .io import atomic_path, exclusive, lock_beside, write_json
 from .results import check_writable, read_json, version
 
 CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoints)
@@ -132,12 +132,22 @@ class TabletParams:
 
     def __post_init__(self):
         need_types(self)
+        for f in dataclasses.fields(self):  # first: a NaN or an infinity is named as itself, never a neighbour
+            if f.type in ("float", float):
+                need(self, math.isfinite(getattr(self, f.name)), f.name, "a finite number")
         need(self, _integer(self.n) and self.n >= 2, "n", "an integer >= 2")
         need(self, _integer(self.seed), "seed", "an integer")
         need(self, self.radius_min > 0, "radius_min", "> 0 mm")
         need(self, self.radius_min < self.radius_mean, "radius_min", f"< radius_mean = {self.radius_mean} mm")
         need(self, self.radius_max > self.radius_mean, "radius_max", f"> radius_mean = {self.radius_mean} mm")
         need(self, self.radius_std >= 0, "radius_std", ">= 0 mm")
+        # The radii are drawn from N(radius_mean, radius_std) until inside the cut-offs: a spread
+        # that keeps under 1 draw in 1000 would draw (nearly) forever.
+        keep = 1.0 if self.radius_std == 0 else 0.5 * (
+            math.erf((self.radius_max - self.radius_mean) / (math.sqrt(2) * self.radius_std)) -
+            math.erf((self.radius_min - self.radius_mean) / (math.sqrt(2) * self.radius_std)))
+        need(self, keep >= 1e-3, "radius_std", f"small enough that N(radius_mean, radius_std) falls between the "
+             f"cut-offs radius_min and radius_max at least once in 1000 draws (it does {keep:.3g} of the time)")
         need(self, self.lattice_gap > 0, "lattice_gap", "> 0 (the lattice must leave every particle free)")
         for name in ("velocity_std", "kt", "gamma_n", "gamma_t", "gamma_b", "gamma_br", "mu", "kc_ratio",
                      "kc_wall_ratio", "mu_wall_x", "t_rise1", "t_rise2", "relax_quiet"):
@@ -147,7 +157,8 @@ class TabletParams:
         need(self, 0 < self.k1 < self.k2, "k1", f"0 < k1 < k2 = {self.k2}")
         need(self, 0 < self.p0_ratio < 1, "p0_ratio", "0 < p0_ratio < 1")
         need(self, self.tr1 >= self.t0, "tr1", f">= t0 = {self.t0} µs (it counts from the start of the release)")
-        need(self, self.tr2 >= 0 and self.tr3 >= 0, "tr2", ">= 0 µs (and tr3 too)")
+        need(self, self.tr2 >= 0, "tr2", ">= 0 µs")
+        need(self, self.tr3 >= 0, "tr3", ">= 0 µs")
 
     @property
     def p0(self) -> float:
@@ -375,12 +386,23 @@ def prepare(out, n: int = 1728, seed: int = 1, threads: int = 1, progress: bool 
 
     n, seed and every field of TabletParams (by keyword) set the preparation; threads [-] and
     checkpoint_s [s of wall-clock between checkpoints] do not change the result. Everything is
-    checked before the first byte is written: a refused call leaves nothing behind."""
-    import pandas as pd
-
+    checked before the first byte is written: a refused call leaves nothing behind. One process
+    at a time prepares a folder: a second one meanwhile is refused at once, naming the other's pid."""
     p = TabletParams(n=n, seed=seed, **params)
     run_options(threads, checkpoint_s)
     _probe(p)
+    out = pathlib.Path(out)
+    if not _is_tablet_folder(out):
+        check_writable(out, ours=_is_tablet_folder, what="tablet folder")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with exclusive(lock_beside(out), f"tablet folder {out}"):  # one process at a time prepares a folder
+        return _prepare(out, p, threads, progress, checkpoint_s)
+
+
+def _prepare(out, p, threads, progress, checkpoint_s):
+    """prepare's body, run while it holds the folder's lock."""
+    import pandas as pd
+
     folder = _Folder(out, p)
     done = folder.progress["done"]
     if len(done) == len(STAGES):
@@ -580,4 +602,8 @@ def load_tablet(folder) -> tuple[hd.Scene, dict]:
     if measure.touching_pairs(s).size == 0:
         raise ValueError(f"{d / 'tablet.hdem'} is not a tablet: no particle touches another (C = 0), so it "
                          "has no strength to measure")
+    missing = [k for k in ("n", "k2", "radius_mean", "ps", "p0_ratio") if k not in params]  # what compressions read
+    if missing:
+        raise ValueError(f"{d / 'params.json'} lacks the preparation parameters {', '.join(missing)}: a tablet of "
+                         "another healdem, or an edited file; prepare the tablet again")
     return s, params

@@ -473,8 +473,6 @@ def branch(source, out, **changes):
     would make), and `prepare(out, **its parameters)` then runs the rest. `source` must have
     finished those stages and kept the last one's state (<stage>.hdem). Returns the parameters
     to give `prepare` (a dict)."""
-    import shutil
-
     source, out = pathlib.Path(source), pathlib.Path(out)
     bad = sorted(set(changes) - set(CHANGES_AFTER))
     if bad:
@@ -489,10 +487,20 @@ def branch(source, out, **changes):
     params = {**dataclasses.asdict(TabletParams()), **read_json(source / "params.json")["params"], **changes}
     p = TabletParams(**params)  # checked now
     done = read_json(source / "progress.json")["done"][:upto + 1]
-    last = source / f"{names[upto]}.hdem"
-    if len(done) <= upto or not last.exists():
-        raise ValueError(f"{source} has not finished {names[upto]} or no longer keeps {last.name}: nothing to branch "
+    if len(done) <= upto or not (source / f"{names[upto]}.hdem").exists():
+        raise ValueError(f"{source} has not finished {names[upto]} or no longer keeps {names[upto]}.hdem: nothing to branch "
                          "from; prepare from scratch")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with exclusive(lock_beside(out), f"tablet folder {out}"):
+        return _branch(source, out, p, done, upto, changes, params)
+
+
+def _branch(source, out, p, done, upto, changes, params):
+    """branch's copy, made while it holds the folder's lock."""
+    import shutil
+
+    names = [st.name for st in STAGES]
+    last = source / f"{names[upto]}.hdem"
     folder = _Folder(out, p)
     if folder.progress["done"]:
         return params  # branched before (prepare resumes it)

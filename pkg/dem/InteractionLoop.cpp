@@ -265,6 +265,11 @@ struct Batch {
     }
 };
 
+// Contacts a vector register at a time where that is faster: with friction (1.22x measured);
+// without it the law is too short to pay for staging its inputs (0.83x, doc/benchmarks/log.md).
+template <class Fx>
+constexpr bool batches = Fx::friction;
+
 template <class Fx, bool Cross, class Intake>
 void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
                 const CrossSideI* crossOut, Intake& intake) {
@@ -392,6 +397,19 @@ struct WallBatch {
         }
     }
 };
+
+// batchedSum if the kernel batches and `vectorised` asks for it; false if it did not run.
+template <class Fx, bool Cross, class Intake>
+HEALDEM_INLINE bool sumBatched(bool vectorised, const PairView& v, std::size_t k0, std::size_t k1,
+                               const std::int32_t* slot, const CrossSideI* crossOut, Intake& intake) {
+    if constexpr (batches<Fx>) {
+        if (vectorised) {
+            batchedSum<Fx, Cross>(v, k0, k1, slot, crossOut, intake);
+            return true;
+        }
+    }
+    return false;
+}
 
 }  // namespace
 
@@ -558,11 +576,8 @@ void InteractionLoop::step(Scene& s) {
     std::size_t last = ~std::size_t(0);
     if (team == 1) {
         NoIntake<Fx> direct{p.force.data(), p.torque.data()};
-        if (vectorised) {
-            batchedSum<Fx, false>(v, 0, c.size(), nullptr, nullptr, direct);
-        } else {
+        if (!sumBatched<Fx, false>(vectorised, v, 0, c.size(), nullptr, nullptr, direct))
             blockSum<Fx>(v, 0, c.size(), nullptr, nullptr, direct, phys, last);
-        }
         wallForces<Fx>(s);
         sumWallLoads(s);
         return;
@@ -578,11 +593,9 @@ void InteractionLoop::step(Scene& s) {
         return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], j.pos, j.vel, j.angVel, phys, last, f, qi, qj);
     });
     CrossIntake<Fx::friction> intake = plan_.intake<Fx::friction>(t, p.force.data(), p.torque.data());
-    if (vectorised) {
-        batchedSum<Fx, true>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake);
-    } else {
+    if (!sumBatched<Fx, true>(vectorised, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(),
+                               intake))
         blockSum<Fx>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake, phys, last);
-    }
     intake.finish();
     wallForces<Fx>(s);
     plan_.end(t);
@@ -612,6 +625,7 @@ void InteractionLoop::wallForces(Scene& s) {
     WallBatch<Fx> b;
     std::size_t used = 0;
     auto flush = [&] {
+        if constexpr (!batches<Fx>) return;
         b.pad(used);
         b.compute(s.dt);
         for (std::size_t l = 0; l < used; ++l) {
@@ -651,7 +665,7 @@ void InteractionLoop::wallForces(Scene& s) {
                 scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
             HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
             const Real kc = Fx::adhesion ? wall.kc : Real(0);
-            if (vectorised) {
+            if (batches<Fx> && vectorised) {
                 b.take(used++, w, i, &load, g, phys, kc, h);
                 if (used == WallBatch<Fx>::W) flush();
                 continue;

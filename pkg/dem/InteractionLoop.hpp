@@ -25,7 +25,7 @@ namespace healdem {
     F(bool, adoptOverlaps, false, "", valid::any(), Param,                                                     \
       "start the virgin overlaps of a configuration placed by hand as contacts loaded to min(delta, delta*) instead of refusing them") \
     F(bool, vectorised, true, "", valid::any(), Param,                                                         \
-      "the pairs' geometry and law a vector register of pairs at a time (false: one pair at a time; the same numbers)")
+      "with friction, the contacts' geometry and law a vector register of contacts at a time (false: one at a time; the same numbers)")
 
 class InteractionLoop : public Engine {
 public:

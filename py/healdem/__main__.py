@@ -132,7 +132,10 @@ def _sweep(args) -> int:
     try:
         rows = None
         if args["table"]:
-            rows = pd.read_csv(args["table"], dtype=str, keep_default_na=False).to_dict("records")
+            try:  # a user's table: pandas' parse errors say what, not which file
+                rows = pd.read_csv(args["table"], dtype=str, keep_default_na=False).to_dict("records")
+            except (OSError, ValueError, UnicodeDecodeError) as e:
+                raise ValueError(f"--table {args['table']} is unreadable: {e}") from None
         table = sweep.run(args["out"], tablet=args["tablet"],
                           prepare=_pairs(args["prepare"], "--prepare", False) if args["prepare"] else None,
                           grid=_pairs(args["grid"], "--grid", True), zipped=_pairs(args["zip"], "--zip", True),

@@ -305,6 +305,17 @@ def test_a_damaged_sweep_table_is_named(tmp_path):
             healdem.load_sweep(tmp_path)
 
 
+
+def test_an_unreadable_table_given_to_the_sweep_command_is_named(tmp_path, capsys):
+    from healdem.__main__ import main
+
+    bad = tmp_path / "rows.csv"
+    bad.write_bytes(b"\x80\x81\x82\n")
+    assert main(["sweep", "--out", str(tmp_path / "S"), "--prepare", "n=8", "--table", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert f"--table {bad} is unreadable" in err and "Traceback" not in err
+
+
 # ---- folders and disks -------------------------------------------------------------------------
 
 @pytest.fixture

@@ -40,11 +40,11 @@ Particles (points at the centres, one vertex cell each), point data: ``radius`` 
 factor 2... or Point Gaussian with ``radius``.
 
 Contacts (one line per touching particle-particle pair; across a periodic boundary from i to
-j's nearest image), cell data: ``delta`` [mm] (overlap at the end of the step), ``delta_max``
-[mm] (the history δmax), ``fn`` [1e3 N] (the normal force without its dashpot, derived from
-δ, δmax and the partners' kc by the law of doc/design/MODEL.md: healdem does not expose its
-per-contact forces to Python; it differs from the force of the step by the particles' motion
-of one step), ``healed_partners`` (0, 1 or 2). Wall contacts are not listed (not exposed).
+j's nearest image), cell data from ``Scene.contact_forces()`` (the law at the state of the
+snapshot): ``delta`` [mm], ``delta_max`` [mm], ``fn`` [1e3 N] (the normal force on i, with its
+dashpot), ``ft`` (3) [1e3 N], ``law_branch`` (1 loading, 2 un/reloading, 3 limit, 4 adhesive),
+``e_normal``, ``e_tangential`` [mg mm²/µs²] (the stored energies), ``healed_partners`` (0, 1
+or 2). Wall contacts are not drawn (their forces are in ``Scene.contact_forces()``, j < 0).
 
 Walls (8 points, the box corners from the walls' current positions; one quad per wall, in the
 order of ``scene.walls``: x-, x+, y-, y+, z-, z+), cell data: ``wall`` (0..5, that order),
@@ -130,38 +130,20 @@ def write_particles(scene, path):
         verts=True)
 
 
-def _mix(a, b):
-    return np.where((a > 0) & (b > 0), 2 * a * b / np.where(a + b > 0, a + b, 1), 0.0)
-
-
 def contact_table(scene) -> dict:
-    """The touching particle-particle contacts as numpy arrays: i, j, branch (M,3) = r_i - r_j
-    (nearest image) [mm], delta, delta_max [mm], fn [1e3 N] (derived, module doc), healed_partners."""
-    pairs = np.asarray(scene.contact_pairs).reshape(-1, 2)
-    dmax = np.asarray(scene.contact_delta_max)
-    touching = dmax > 0
-    pairs, dmax = pairs[touching], dmax[touching]
-    i, j = pairs[:, 0].astype(np.int64), pairs[:, 1].astype(np.int64)
-    pos, a = np.asarray(scene.pos), np.asarray(scene.radius)
-    branch = pos[i] - pos[j]
-    if scene.periodic:
-        size = np.asarray(scene.cell_size)
-        branch -= size * np.round(branch / size)
-    dist = np.linalg.norm(branch, axis=1)
-    delta = a[i] + a[j] - dist
-    mats = scene.materials
-    mat = np.asarray(scene.material)
-    field = lambda name: np.array([getattr(m, name) for m in mats])[mat]  # noqa: E731 (per particle)
-    k1, k2, phi = _mix(field("k1")[i], field("k1")[j]), _mix(field("k2")[i], field("k2")[j]), field("phi_f")[i]
-    kc = _mix(np.asarray(scene.kc)[i], np.asarray(scene.kc)[j])
-    a12 = 2 * a[i] * a[j] / (a[i] + a[j])
-    dstar = k2 / (k2 - k1) * phi * a12
-    kstar = k1 + (k2 - k1) * np.minimum(dmax, dstar) / dstar
-    d0 = (1 - k1 / kstar) * dmax
-    fn = np.maximum(kstar * (delta - d0), -kc * np.maximum(delta, 0.0))
-    fn = np.where(delta > 0, fn, 0.0)
+    """The touching particle-particle contacts as numpy arrays (Scene.contact_forces without the
+    wall contacts): i, j, branch (M,3) = r_i - r_j (nearest image) [mm], delta, delta_max [mm],
+    fn [1e3 N], ft (M,3) [1e3 N], law_branch (1 loading, 2 un/reloading, 3 limit, 4 adhesive),
+    e_normal, e_tangential [mg mm²/µs²], healed_partners."""
+    t = scene.contact_forces()
+    pair = t["j"] >= 0
+    t = {k: v[pair] for k, v in t.items()}
+    i, j = t["i"].astype(np.int64), t["j"].astype(np.int64)
+    a = np.asarray(scene.radius)
     healed = np.asarray(scene.healed)
-    return {"i": i, "j": j, "branch": branch, "delta": delta, "delta_max": dmax, "fn": fn,
+    return {"i": i, "j": j, "branch": t["normal"] * (a[i] + a[j] - t["delta"])[:, None], "delta": t["delta"],
+            "delta_max": t["delta_max"], "fn": t["fn"], "ft": t["ft"], "law_branch": t["branch"],
+            "e_normal": t["e_normal"], "e_tangential": t["e_tangential"],
             "healed_partners": (healed[i] + healed[j]).astype(np.int32)}
 
 
@@ -174,7 +156,8 @@ def write_contacts(scene, path):
     points[0::2] = pos[c["i"]]
     points[1::2] = pos[c["i"]] - c["branch"]
     return _vtp(path, points, scene, lines=np.arange(2 * m).reshape(m, 2),
-                cell_data={k: c[k] for k in ("delta", "delta_max", "fn", "healed_partners")})
+                cell_data={k: c[k] for k in ("delta", "delta_max", "fn", "ft", "law_branch", "e_normal", "e_tangential",
+                                             "healed_partners")})
 
 
 def wall_table(scene) -> dict:

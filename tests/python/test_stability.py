@@ -111,7 +111,7 @@ def test_limit_branch_without_dashpot_converges_at_second_order_to_the_harmonic_
         values.append(got)
         errs.append(abs(got - exact))
     p = order(values)
-    assert np.all(np.abs(p - 2) < 0.1), p                      # measured 2.03, 2.01
+    assert np.all(np.abs(p - 2) < 0.1), p                      # measured 1.93, 1.98
     assert np.all(np.abs(np.log2(np.array(errs[:-1]) / errs[1:]) - 2) < 0.1)
     assert errs[2] < 1e-3 * 0.000107                          # at the paper's Δt: 1e-3 of the amplitude
 

@@ -612,32 +612,31 @@ void InteractionLoop::wallForces(Scene& s) {
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     const Scene::Range r = s.owned();
-    // The law's force on particle i from wall w (the scalar law's order of additions).
-    auto apply = [&](std::size_t w, std::size_t i, Real fn, const Vector3r& n, const Vector3r& ft, Real arm)
+    // The law's force on particle i from a wall (the scalar law's order of additions).
+    auto apply = [&](std::size_t i, Real fn, const Vector3r& n, const Vector3r& ft, Real arm)
         __attribute__((always_inline)) {
         p.force[i] += fn * n;
         if (Fx::friction) {
             p.force[i] += ft;
             p.torque[i] -= arm * cross(n, ft);
         }
-        (void)w;
     };
     WallBatch<Fx> b;
     std::size_t used = 0;
     auto flush = [&] {
-        if constexpr (!batches<Fx>) return;
-        b.pad(used);
-        b.compute(s.dt);
-        for (std::size_t l = 0; l < used; ++l) {
-            const std::size_t w = b.wall[l], i = b.i[l];
-            WallContacts& wc = s.wallContacts[w];
-            wc.deltaMax[i] = b.dm[l];
-            if (tang) wc.xi[i] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
-            const Vector3r ft = Fx::friction ? Vector3r(b.ftx[l], b.fty[l], b.ftz[l]) : Vector3r::Zero();
-            apply(w, i, b.fn[l], Vector3r(b.nx[l], b.ny[l], b.nz[l]), ft, b.armI[l]);
-            *b.load[l] = b.fn[l];
+        if constexpr (batches<Fx>) {
+            b.pad(used);
+            b.compute(s.dt);
+            for (std::size_t l = 0; l < used; ++l) {
+                const std::size_t i = b.i[l];
+                WallContacts& wc = s.wallContacts[b.wall[l]];
+                wc.deltaMax[i] = b.dm[l];
+                if (tang) wc.xi[i] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
+                apply(i, b.fn[l], Vector3r(b.nx[l], b.ny[l], b.nz[l]), Vector3r(b.ftx[l], b.fty[l], b.ftz[l]), b.armI[l]);
+                *b.load[l] = b.fn[l];
+            }
+            used = 0;
         }
-        used = 0;
     };
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
         const Wall& wall = s.walls[w];
@@ -673,7 +672,7 @@ void InteractionLoop::wallForces(Scene& s) {
             LudingForce lf;
             Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
             storeHistory(wc.deltaMax, wc.xi, i, tang, h);
-            apply(w, i, lf.fn, g.normal, lf.ft, g.armI);
+            apply(i, lf.fn, g.normal, lf.ft, g.armI);
             load = lf.fn;
         }
     }

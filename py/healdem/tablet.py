@@ -293,9 +293,9 @@ class _Folder:
         mine = dataclasses.asdict(params)
         path = self.dir / "params.json"
         if path.exists():
-            # A field added since the folder's healdem wrote it has its default there (the
-            # defaults keep the preparation as it was).
-            theirs = {**dataclasses.asdict(TabletParams()), **read_json(path)["params"]}
+            # A field added since the folder's healdem wrote it (ADDED) has there the value that
+            # kept the preparation as it was; any other missing field is a difference.
+            theirs = {**ADDED, **read_json(path)["params"]}
             if theirs != mine:
                 diff = {k: (theirs.get(k), v) for k, v in mine.items() if theirs.get(k) != v}
                 raise ValueError(f"{self.dir} holds a preparation with other parameters (theirs, these): {diff}; "
@@ -484,7 +484,7 @@ def branch(source, out, **changes):
     upto = min(names.index(CHANGES_AFTER[k]) for k in changes)
     if not _is_tablet_folder(source):
         raise ValueError(f"{source} is not a tablet folder (no params.json and progress.json written by prepare)")
-    params = {**dataclasses.asdict(TabletParams()), **read_json(source / "params.json")["params"], **changes}
+    params = {**ADDED, **read_json(source / "params.json")["params"], **changes}
     p = TabletParams(**params)  # checked now
     done = read_json(source / "progress.json")["done"][:upto + 1]
     if len(done) <= upto or not (source / f"{names[upto]}.hdem").exists():

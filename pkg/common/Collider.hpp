@@ -144,7 +144,7 @@ private:
     std::vector<std::size_t> searchShare_;  // per thread: the slots it searches [share[t], share[t + 1])
     std::vector<double> searchSpeed_;       // balanceSearch()'s scratch
 
-    // The spatial order a run keeps the particles in (doc/engine.md "Spatial order"): the user's
+    // The spatial order a run keeps the particles in (doc/threads.md "Spatial order"): the user's
     // index of the particle at each place. Kept across runs and in state files, so that a run in
     // parts sums in the order of one whole run; made afresh when a run starts with another particle
     // count or a decayed order placed by hand, and inside a run at every kOrderEvery-th step of

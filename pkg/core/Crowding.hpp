@@ -1,4 +1,4 @@
-// Crowding: how many of a run's threads step (doc/engine.md "Threads and determinism"). The
+// Crowding: how many of a run's threads step (doc/threads.md "Threads and determinism"). The
 // threads meet every step, so one that is off its core (another process has it) stalls the
 // others, who burn their cores waiting: two threads on a machine with one free core run several
 // times slower than one. Every kWindow steps each thread compares the CPU time it got with the

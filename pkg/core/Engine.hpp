@@ -33,7 +33,7 @@ public:
     // may have changed (the effect set, wall constants).
     virtual void recheck(Scene&) {}
     // The scene's particles were put in another order (Scene::reorder: new r = old from[r]; a run
-    // keeps them in spatial order, doc/engine.md "Spatial order"): an engine that keeps data per
+    // keeps them in spatial order, doc/threads.md "Spatial order"): an engine that keeps data per
     // particle across steps or runs puts it in the same order.
     virtual void reorder(const std::vector<std::int32_t>& /*from*/) {}
     // Inside a run, on thread 0 while the others wait: the number of threads that step changed

@@ -114,7 +114,7 @@ public:
 
     void start();  // validate, derive effects, check dt and the engine list, start engines
 
-    // A run keeps the particles in an order of its own (the Collider's spatial order, doc/engine.md
+    // A run keeps the particles in an order of its own (the Collider's spatial order, doc/threads.md
     // "Spatial order"); whenever Python can see the scene (between runs, in the until callback)
     // they are in the user's order. reorder puts particle from[r] at r: every particle array (in
     // place, so that numpy views stay live), the wall contacts, the contact store and each

@@ -1,4 +1,4 @@
-// The order a run keeps its particles in (doc/engine.md "Spatial order"): cells of about a
+// The order a run keeps its particles in (doc/threads.md "Spatial order"): cells of about a
 // particle diameter, numbered row by row, so that particles near in space are near in memory (the
 // pair loop and the neighbour search stream instead of jumping about) and a contiguous range of
 // particles is a slab of space (a thread's share meets another's in few pairs). Ties within a cell

@@ -1,4 +1,4 @@
-// Team: the threads of one run (doc/engine.md "Threads and determinism"): the OpenMP region, the
+// Team: the threads of one run (doc/threads.md "Threads and determinism"): the OpenMP region, the
 // crowding rule that parks all but one thread on a busy machine (Crowding.hpp), the halt that
 // ends a run early, and the errors raised on any thread. Every exit from a run passes the end of
 // Team::run: whatever ended it (the step count, the until callback, an error on any thread), the

@@ -1,5 +1,5 @@
 // ThreadPlan: how the InteractionLoop shares its pairs among threads without changing a number
-// (doc/engine.md "Threads and determinism").
+// (doc/threads.md "Threads and determinism").
 //
 // Thread t owns the particles [share[t], share[t+1]) (Scene::share; the run keeps them in spatial
 // order, so a share is a compact region) and computes the pairs whose i it owns: a contiguous

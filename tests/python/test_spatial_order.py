@@ -1,4 +1,4 @@
-"""The run's spatial order (doc/engine.md "Spatial order") is invisible: a shuffled input gives
+"""The run's spatial order (doc/threads.md "Spatial order") is invisible: a shuffled input gives
 the numbers of the sorted one, bit for bit, mapped back; any thread count gives the same numbers
 with it; the particle arrays stay live views in the user's order."""
 import numpy as np

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import os
 import pathlib
+import re
 import shutil
 import tempfile
 
@@ -33,6 +34,16 @@ def is_results(path) -> bool:
     return (path / "summary.json").is_file() and (path / "series.csv").is_file()
 
 
+# The temporary of an interrupted atomic write (io.atomic_path: mkstemp's ".<name>.XXXXXXXX.tmp<suffix>").
+_INTERRUPTED_WRITE = re.compile(r"^\..+\.[a-z0-9_]{8}\.tmp(\.\w+)?$")
+
+
+def _only_interrupted_writes(path: pathlib.Path) -> bool:
+    """Whether every entry of the folder is the temporary of a healdem write that was killed (a kill
+    during the first write into a new folder leaves just that): such a folder counts as empty."""
+    return all(_INTERRUPTED_WRITE.match(e.name) and e.is_file() for e in path.iterdir())
+
+
 def check_writable(path, ours=is_results, what="results folder"):
     """Refuse, before anything is written, an `out` healdem may not write: a file, a non-empty
     folder that `ours(path)` does not recognise as what healdem writes there (a user's folder, a
@@ -41,7 +52,7 @@ def check_writable(path, ours=is_results, what="results folder"):
     path = pathlib.Path(path)
     if path.exists() and not path.is_dir():
         raise ValueError(f"{what} {path}: it is a file, not a folder; give another --out")
-    if path.is_dir() and any(path.iterdir()) and not ours(path):
+    if path.is_dir() and not _only_interrupted_writes(path) and not ours(path):
         raise ValueError(f"{what} {path} is not empty and holds no {what} of healdem's: healdem never deletes "
                          "what it did not write; give an empty or a new folder")
     parent = next((q for q in [path, *path.parents] if q.exists()), None)

@@ -565,3 +565,21 @@ def test_every_test_doc_robustness_names_exists():
         if name and f"def {name}(" not in source:
             missing.append(f"{current}::{name}")
     assert not missing, missing
+
+
+def test_a_folder_holding_only_the_temporary_of_a_killed_first_write_is_taken_up(tiny_tablet, whole_run, tmp_path):
+    """A kill during the very first write into a new partial folder (progress.json's temporary,
+    not yet renamed) leaves a folder with just that temporary: the rerun starts it afresh (it was
+    refused as someone else's folder, found by the sweep kill test)."""
+    out = tmp_path / "r"
+    partial = tmp_path / "r.partial"
+    partial.mkdir()
+    (partial / ".progress.json.ebhaylij.tmp.json").write_bytes(b"")
+    compression.compress(tiny_tablet, out, **RUN)
+    assert (out / "series.csv").read_bytes() == (whole_run / "series.csv").read_bytes() and not partial.exists()
+    # A user's file is still never taken for healdem's debris.
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / ".notes.tmp").write_text("x")
+    with pytest.raises(ValueError, match="not empty"):
+        compression.compress(tiny_tablet, mine, **RUN)

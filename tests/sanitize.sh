@@ -93,6 +93,20 @@ SELECTED=(
   #   threads (every particle array permuted mid-run).
   $T/test_spatial_order.py::test_a_shuffled_walled_scene_gives_the_numbers_of_the_sorted_one
   $T/test_spatial_order.py::test_the_order_made_afresh_inside_a_run_changes_no_number
+  # - the batched wall contacts on 1 and 2 threads (adhesive, frictional, pressure-driven);
+  $T/test_engine_determinism.py::test_the_vectorised_wall_contacts_give_the_numbers_of_the_one_at_a_time_loop
+  # - the contact table (Scene.contact_forces: pairs, periodic images, walls) against the step;
+  $T/test_contact_forces.py::test_the_table_holds_the_forces_the_next_step_applies
+  # - state files with lying counts, lengths and sizes, devices and pipes (the header parsed and
+  #   bounded before anything is allocated);
+  $T/test_robustness.py::test_a_lying_count_is_refused_before_anything_is_allocated
+  $T/test_robustness.py::test_a_lying_array_length_or_body_size_is_refused
+  $T/test_robustness.py::test_a_file_of_another_kind_is_refused_before_it_is_read_whole
+  # - the extreme contacts: kc up to 1e6 at the paper's Δt, k1 close to k2, radii at the
+  #   cut-offs, an overlap three times δ*, a run forced above the bound.
+  $T/test_stability.py::test_collision_matches_the_analytic_restitution_at_the_paper_s_dt
+  $T/test_stability.py::test_an_overlap_far_past_delta_star_leaves_at_the_limit_branch_speed
+  $T/test_stability.py::test_the_bound_is_sharp_for_one_contact_and_above_it_is_refused
 )
 
 # Not run here, and why. The files named in SELECTED leave their other tests to the normal pass
@@ -120,6 +134,10 @@ EXCLUDED=(
   # resumption, refusals) is Python, over the engine paths selected above.
   $T/test_results_safety.py
   $T/test_sweep.py
+  # The same for the kill -9 resumptions (real processes, each a preparation or compression:
+  # minutes here) and the accuracy-cost study's toy run.
+  $T/test_kill_resume.py
+  $T/test_studies.py
   # Pure Python: atomic result files; the VTK writer and reader (over the views that
   # test_memory_safety.py walks). Nothing compiled runs that the selection does not run.
   $T/test_io.py

@@ -97,11 +97,11 @@ SELECTED=(
   $T/test_engine_determinism.py::test_the_vectorised_wall_contacts_give_the_numbers_of_the_one_at_a_time_loop
   # - the contact table (Scene.contact_forces: pairs, periodic images, walls) against the step;
   $T/test_contact_forces.py::test_the_table_holds_the_forces_the_next_step_applies
-  # - state files with lying counts, lengths and sizes, devices and pipes (the header parsed and
-  #   bounded before anything is allocated);
+  # - state files with lying counts, lengths and sizes (the header parsed and bounded before
+  #   anything is allocated; the devices-and-pipes test limits the address space, which ASan's
+  #   shadow memory cannot live with: normal pass only);
   $T/test_robustness.py::test_a_lying_count_is_refused_before_anything_is_allocated
   $T/test_robustness.py::test_a_lying_array_length_or_body_size_is_refused
-  $T/test_robustness.py::test_a_file_of_another_kind_is_refused_before_it_is_read_whole
   # - the extreme contacts: kc up to 1e6 at the paper's Δt, k1 close to k2, radii at the
   #   cut-offs, an overlap three times δ*, a run forced above the bound.
   $T/test_stability.py::test_collision_matches_the_analytic_restitution_at_the_paper_s_dt

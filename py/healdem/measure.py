@@ -61,3 +61,57 @@ def sample(scene) -> dict:
         if scene.walls:
             out[f"stress_{name}"] = scene.wall(name).stress
     return out
+
+
+def _mix(a, b):
+    """The harmonic mean of two material values, as the contacts mix them (0 if either is 0)."""
+    return np.where(a == b, a, np.where((a > 0) & (b > 0), 2 * a * b / np.where(a + b > 0, a + b, 1), 0.0))
+
+
+def network_time_step(scene, iterations: int = 300, seed: int = 0) -> dict:
+    """The leapfrog bound of the scene's contact network as it is now, against the one-contact
+    bound of `scene.time_step()`: a particle with several contacts has faster modes than one
+    contact on the lightest pair (doc/stability.md). ω_max² is the largest eigenvalue of M⁻¹K,
+    K with every touching contact on its stiffest normal branch k2 (and kt in the tangent plane
+    where the contact has friction), walls fixed, translations only, undamped; found by power
+    iteration (`iterations` sweeps from a seeded random start: the Rayleigh quotient approaches
+    ω_max² from below, so dt_network from above). Returns dt_network = 2/ω_max [µs], omega_max
+    [1/µs], dt_stable (the one-contact bound) and their ratio."""
+    t = scene.contact_forces()
+    n = scene.n
+    m = np.asarray(scene.mass)
+    mats, mat = scene.materials, np.asarray(scene.material)
+    field = lambda name: np.array([getattr(x, name) for x in mats])[mat]  # noqa: E731 (per particle)
+    k2, kt, mu = field("k2"), field("kt"), field("mu")
+    i, j = t["i"].astype(np.int64), t["j"].astype(np.int64)
+    wall = j < 0
+    jj = np.where(wall, i, j)  # a wall contact: its particle's own values (the wall is fixed)
+    kn = np.where(wall, k2[i], _mix(k2[i], k2[jj]))
+    wall_mu = np.array([w.mu for w in scene.walls] or [0.0])
+    mu_c = np.where(wall, wall_mu[np.where(wall, -1 - j, 0)], np.minimum(mu[i], mu[jj]))
+    ks = np.where(mu_c > 0, np.where(wall, kt[i], _mix(kt[i], kt[jj])), 0.0)
+    normal = t["normal"]
+    inv_sqrt_m = 1 / np.sqrt(m)
+
+    def apply(x):  # M^-1/2 K M^-1/2 x
+        u = x * inv_sqrt_m[:, None]
+        rel = u[i] - np.where(wall[:, None], 0.0, u[jj])
+        along = np.einsum("ij,ij->i", rel, normal)[:, None] * normal
+        f = kn[:, None] * along + ks[:, None] * (rel - along)
+        out = np.zeros_like(u)
+        np.add.at(out, i, f)
+        np.add.at(out, j[~wall], -f[~wall])
+        return out * inv_sqrt_m[:, None]
+
+    dt_stable = scene.time_step()["dt_stable"]
+    if not len(i):
+        return {"dt_network": float("inf"), "omega_max": 0.0, "dt_stable": dt_stable, "ratio": float("inf")}
+    x = np.random.default_rng(seed).standard_normal((n, 3))
+    x /= np.linalg.norm(x)
+    lam = 0.0
+    for _ in range(iterations):
+        y = apply(x)
+        lam = float(np.sum(x * y))
+        x = y / np.linalg.norm(y)
+    omega = float(np.sqrt(lam))
+    return {"dt_network": 2 / omega, "omega_max": omega, "dt_stable": dt_stable, "ratio": 2 / omega / dt_stable}

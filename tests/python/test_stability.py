@@ -437,3 +437,18 @@ def test_a_packing_forced_above_the_bound_is_reported_never_nan(tiny_tablet):
         assert np.isfinite(s.pos).all()
     else:
         assert_sane(s)
+
+
+def test_the_network_bound_is_the_chain_s_and_the_pair_s_analytic_one():
+    """measure.network_time_step: 2/ω_max of the contact network, by power iteration. A chain of n
+    equal spheres on k2 has ω_max = 2 √(k2/m) cos(π/(2n)); a lone pair √(k2/m12), m12 = m/2."""
+    ratios = {}
+    for n, omega in ((8, lambda k, m: 2 * math.sqrt(k / m) * math.cos(math.pi / 16)),
+                     (2, lambda k, m: math.sqrt(2 * k / m))):
+        s = chain(n, 0.5, steps=0)
+        r = hd.measure.network_time_step(s)
+        assert r["dt_network"] == pytest.approx(2 / omega(hd.HealMat().k2, s.mass[0]), rel=1e-9)
+        ratios[n] = r["ratio"]
+    # The lone pair's undamped bound is a little above dt_stable (which counts its dashpot); the
+    # chain's is well below it.
+    assert ratios[2] > 1 > 0.75 > ratios[8]

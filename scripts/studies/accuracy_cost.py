@@ -93,45 +93,30 @@ def _case_of(row):
 
 
 def run_parts(su, parts, workers):
-    """Run (or resume) the parts; returns {part: its sweep table}."""
+    """Run (or resume) the parts' sweeps; the report reads their tables from disk."""
     ref_tablet = su.seed_tablets[1]
-    done = {}
     if "ref" in parts:
-        done["ref"] = _sweep("ref", su, su.runs(), workers, tablet=ref_tablet)
+        _sweep("ref", su, su.runs(), workers, tablet=ref_tablet)
     if "dt" in parts:
         ts = time_scales(ref_tablet)
         # Half the one-contact bound at most: a packing's own bound is lower (doc/stability.md).
         dts = sorted({round(ts["tc"] / 50, 9), round(ts["tc"] / 20, 9), round(0.5 * ts["dt_stable"], 9)})
         dts = [d for d in dts if d <= 0.5 * ts["dt_stable"] and d > ts["dt"]]
-        done["dt"] = _sweep("dt", su, [r for d in dts for r in su.runs(dt=d)], workers, tablet=ref_tablet)
+        _sweep("dt", su, [r for d in dts for r in su.runs(dt=d)], workers, tablet=ref_tablet)
     if "tau_cos" in parts:
-        done["tau_cos"] = _sweep("tau_cos", su, [r for t in su.tau_cos for r in su.runs(tau_cos=t)], workers,
-                                 tablet=ref_tablet)
+        _sweep("tau_cos", su, [r for t in su.tau_cos for r in su.runs(tau_cos=t)], workers, tablet=ref_tablet)
     if "seeds" in parts:
-        tables = [_sweep(f"seed{s}", su, su.runs(), workers, tablet=su.seed_tablets[s]) for s in (2, 3)]
-        for s, t in zip((2, 3), tables):
-            t.insert(1, "seed", s)
-        import pandas as pd
-
-        done["seeds"] = pd.concat(tables, ignore_index=True)
+        for s in (2, 3):
+            _sweep(f"seed{s}", su, su.runs(), workers, tablet=su.seed_tablets[s])
     if "n" in parts:
         runs = [{**r, "n": n} for n in su.n for r in su.runs()]
-        done["n"] = _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
+        _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
     if "relax" in parts:
-        import pandas as pd
-
         base = _n_tablet(su, 1728 if not su.smoke else su.n[-1])
-        tables = []
         for q in su.quiets:
             folder = su.work / "relax" / "tablets" / f"relax_quiet={q:g}"
-            params = tablet.branch(base, folder, relax_quiet=q)
-            tablet.prepare(folder, progress=True, **{k: params[k] for k in ("n", "seed")},
-                           **{k: v for k, v in params.items() if k not in ("n", "seed")})
-            t = _sweep(f"relax/q={q:g}", su, su.runs(), workers, tablet=folder)
-            t.insert(1, "relax_quiet", q)
-            tables.append(t)
-        done["relax"] = pd.concat(tables, ignore_index=True)
-    return done
+            tablet.prepare(folder, progress=not su.smoke, **tablet.branch(base, folder, relax_quiet=q))
+            _sweep(f"relax/q={q:g}", su, su.runs(), workers, tablet=folder)
 
 
 def _n_tablet(su, n):

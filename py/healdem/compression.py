@@ -349,6 +349,12 @@ def _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint, vtk
                    initial=max(0.0, min(rows[-1]["strain"], p.strain)) if rows else 0.0,
                    bar_format="{desc}: {percentage:3.0f}%|{bar}| ε = {n:.4f}/{total} [{elapsed}<{remaining}{postfix}]")
     clock = {"saved": time.monotonic(), "start": time.monotonic()}
+    if rows and (rows[-1]["strain"] >= p.strain or s.time >= turn):
+        # Checkpointed at its last record, then killed before it was marked finished: nothing to
+        # step (stepping on would add a record the uninterrupted run does not have).
+        if bar is not None:
+            bar.close()
+        return
 
     def check():
         row = record(s, ref)

@@ -596,3 +596,24 @@ def test_a_dt_above_the_tablet_s_network_bound_is_refused_though_below_the_one_c
     with pytest.raises(ValueError, match="above the stability bound of this tablet's contact network"):
         compression.compress(tiny_tablet, tmp_path / "r", **{**RUN, "dt": dt})
     assert not (tmp_path / "r").exists() and not (tmp_path / "r.partial").exists()
+
+
+def test_a_kill_after_the_last_record_s_checkpoint_resumes_to_the_uninterrupted_end(tiny_tablet, whole_run, tmp_path):
+    """Checkpointed at its last record (ε reached), killed before the run was marked finished: the
+    rerun ends there, with the uninterrupted run's rows, not one record further (found by the
+    sweep kill test on CI's clean clone: 22200 steps against 22000)."""
+    out = tmp_path / "r"
+    r = child(f"""
+        import os
+        from healdem import compression
+        run = compression._run
+        def killed_after(*a, **kw):
+            run(*a, **kw)
+            os._exit(9)  # as a kill -9 between the last record's checkpoint and the 'finished' one
+        compression._run = killed_after
+        compression.compress({str(tiny_tablet)!r}, {str(out)!r}, checkpoint_s=0, **{RUN!r})
+    """)
+    assert r.returncode == 9, r.stderr
+    assert (tmp_path / "r.partial" / "checkpoint.hdem").exists() and not out.exists()
+    compression.compress(tiny_tablet, out, **RUN)
+    assert (out / "series.csv").read_bytes() == (whole_run / "series.csv").read_bytes()

@@ -25,6 +25,7 @@
 #include "../pkg/core/StateFile.hpp"
 #include "../pkg/dem/BackgroundDamping.hpp"
 #include "../pkg/dem/ContactTable.hpp"
+#include "../pkg/dem/EnergyTracker.hpp"
 #include "../pkg/dem/HealingEngine.hpp"
 #include "../pkg/dem/InteractionLoop.hpp"
 #include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
@@ -216,8 +217,11 @@ particle moved more than skin/2; rebuild_every > 0 forces a rebuild every that m
     damping.def(py_fields::init<BackgroundDamping>("BackgroundDamping"));
     py_fields::bind<BackgroundDamping>(damping, "BackgroundDamping");
     auto recorder = py::class_<Recorder, Engine, std::shared_ptr<Recorder>>(m, "Recorder", R"doc(
-Recorder(interval=100): every `interval` steps one row: t, step, <wall>_position/_load/_stress/_contacts,
-strain_x/y/z, box_x/y/z, ekin_trans, ekin_rot, contacts, coordination, volume_fraction.
+Recorder(interval=100, energy=False): every `interval` steps one row: t, step,
+<wall>_position/_load/_stress/_contacts, strain_x/y/z, box_x/y/z, ekin_trans, ekin_rot, contacts,
+coordination, volume_fraction; with energy=True also the EnergyTracker's columns (e_reference,
+work_walls, e_elastic, d_dashpot_n, d_dashpot_t, d_damping, d_plastic, d_friction, e_healing,
+energy_residual), the tracker coming before it in the engine list.
 table(): dict of numpy arrays.)doc");
     recorder.def(py_fields::init<Recorder>("Recorder"));
     py_fields::bind<Recorder>(recorder, "Recorder");
@@ -246,6 +250,25 @@ particle starts with kc = k_sh, no detection. Goes after the InteractionLoop.)do
     py_fields::bind<HealingEngine>(healing, "HealingEngine");
     healing.def("interval", &HealingEngine::interval, py::arg("scene"),
                 "steps between sweeps, ceil(tau_d/dt) (1 for tau_d = 0) [steps]");
+
+    auto energy = py::class_<EnergyTracker, Engine, std::shared_ptr<EnergyTracker>>(m, "EnergyTracker", R"doc(
+Where the energy goes (YADE's O.trackEnergy): EnergyTracker(), after the NewtonIntegrator. Every
+step it accumulates the work of the walls, the dissipation of the dashpots, background damping,
+plastic hysteresis and sliding, the energy healing puts into the contacts, and keeps the kinetic
+and stored energies; energy_residual is what the balance misses (rounding for linear springs,
+O(dt^2) at the law's kinks). Energies in mg mm²/µs² (= J). totals(): all of them as a dict;
+Recorder(energy=True) records them. While it is in the list the contacts run one at a time (the
+same numbers as the vectorised kernel). doc/energy.md.)doc");
+    energy.def(py_fields::init<EnergyTracker>("EnergyTracker"));
+    py_fields::bind<EnergyTracker>(energy, "EnergyTracker");
+    energy.def("totals", [](const EnergyTracker& e) {
+        py::dict d;
+        EnergyTracker::eachField([&](const FieldInfo& f, auto member) {
+            if constexpr (std::is_same_v<std::decay_t<decltype(e.*member)>, Real>) d[py::str(f.name())] = e.*member;
+        });
+        return d;
+    }, "every energy as a dict {name: value [mg mm²/µs²]}, in the order of the fields")
+        .def("reset", &EnergyTracker::reset, "every total to 0; tracking begins again at the next step");
 
     // Functor tags: the interaction loop's dispatch is fixed (one law), the list says which.
     py::class_<Ig2_Sphere_Sphere_ScGeom>(m, "Ig2_Sphere_Sphere_ScGeom").def(py::init<>());

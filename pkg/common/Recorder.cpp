@@ -1,5 +1,6 @@
 #include "Recorder.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -23,13 +24,30 @@ void Recorder::define(const Scene& scene) {
     for (const char* q : {"strain_x", "strain_y", "strain_z", "box_x", "box_y", "box_z", "ekin_trans", "ekin_rot",
                           "contacts", "coordination", "volume_fraction"})
         names_.push_back(q);
+    if (energy)
+        for (const std::string& c : energySource(scene)->recordColumns()) names_.push_back(c);
     data_.assign(names_.size(), {});
     layout_ = wallLayout(scene);
 }
 
 void Recorder::start(Scene& scene) {
     validate();
+    if (energy) {
+        const Engine* source = energySource(scene);
+        const auto here = std::find_if(scene.engines.begin(), scene.engines.end(), [&](const auto& e) { return e.get() == this; });
+        const auto there = std::find_if(scene.engines.begin(), scene.engines.end(), [&](const auto& e) { return e.get() == source; });
+        if (here != scene.engines.end() && here < there)
+            throw std::invalid_argument("engine order: Recorder(energy=True) must come after the EnergyTracker (it would "
+                                        "record the energies of the step before)");
+    }
     matchColumns(scene);
+}
+
+const Engine* Recorder::energySource(const Scene& scene) const {
+    for (const auto& e : scene.engines)
+        if (e->name() == "EnergyTracker") return e.get();
+    throw std::invalid_argument("Recorder(energy=True): the engine list has no EnergyTracker; add "
+                                "healdem.EnergyTracker() after the NewtonIntegrator");
 }
 
 void Recorder::matchColumns(const Scene& scene) {
@@ -78,6 +96,7 @@ void Recorder::record(const Scene& s) {
     row.push_back(contacts);
     row.push_back(2 * contacts / static_cast<Real>(p.size()));
     row.push_back(boxVolume > 0 ? volume / boxVolume : 0);
+    if (energy) energySource(s)->recordValues(row);
     if (row.size() != data_.size())  // only a foreign state file could get here
         throw std::runtime_error("Recorder: " + std::to_string(data_.size()) + " columns for rows of " +
                                  std::to_string(row.size()) + " values");

@@ -13,7 +13,10 @@
 
 namespace healdem {
 
-#define RECORDER_FIELDS(F) F(long, interval, 100, "steps", valid::atLeast(1), Param, "steps between rows")
+#define RECORDER_FIELDS(F)                                                                 \
+    F(long, interval, 100, "steps", valid::atLeast(1), Param, "steps between rows")        \
+    F(bool, energy, false, "", valid::any(), Init,                                         \
+      "add the EnergyTracker's columns (work_walls, e_elastic, d_*, e_healing, energy_residual)")
 
 class Recorder : public Engine {
 public:
@@ -38,6 +41,7 @@ public:
 
 private:
     void define(const Scene& scene);
+    const Engine* energySource(const Scene& scene) const;  // the EnergyTracker (energy only)
     void matchColumns(const Scene& scene);  // columns for this scene's walls, made if there are none
     std::vector<std::string> names_;
     std::vector<std::vector<Real>> data_;

@@ -28,6 +28,7 @@ void ContactStore::adopt(std::vector<Pair>& fresh, std::vector<ImageShift>& fres
     deltaMax.swap(spareDeltaMax_);
     xi.swap(spareXi_);
     if (!snapshot.empty()) snapshot.assign(pairs.size(), NormalSnapshot{0, 0, 0});  // asked for: keep it sized
+    if (logSteps) steps.assign(pairs.size(), ContactStep{});
     ++version;
 }
 

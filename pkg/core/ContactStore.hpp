@@ -30,6 +30,21 @@ struct NormalSnapshot {
     Real fn, delta, deltaDot;  // [1e3 N], [mm], [mm/µs] (δ̇ > 0 approaching)
 };
 
+// What the law did to one contact in one step, for the energy balance (an EnergyTracker asked for
+// it; pkg/dem/EnergyTracker.hpp): its geometry and forces at the step's force evaluation, and what
+// that evaluation dissipated. `touching` false: no contact this step (the rest is stale).
+struct ContactStep {
+    bool touching = false;
+    std::int32_t i = 0, j = 0;       // the particles (storage order), j = -1 for a wall
+    Vector3r normal, vt, xi;         // n (j to i), v_t with the step's half-step velocities, ξ after
+    Real armI, armJ, deltaDot;       // a'_i, a'_j, δ̇ (v⁻) [mm], [mm/µs]
+    Real delta, deltaMax, kc;        // δ, δmax after, the k'c used
+    Real k1, slope, kt;              // k1, (k2-k1)/δ*, kt (0 without ξ)
+    Real fHys, fDashpot, gammaT;     // f_hys, γn δ̇ (0 without normal viscosity), γt (0 without)
+    Real stored;                     // the normal spring's stored energy at (δ, δmax, k'c)
+    Real plastic, slip;              // dissipated by δmax growth and by sliding in this evaluation
+};
+
 struct ContactStore {
     std::vector<Pair> pairs;
     std::vector<ImageShift> shift;   // per pair (read when the list changes, not every step)
@@ -39,6 +54,10 @@ struct ContactStore {
     // Per pair, when not empty: the law's values of the step (the InteractionLoop fills it while
     // it is not empty; an engine that needs them sizes it before that step and clears it after).
     std::vector<NormalSnapshot> snapshot;
+    // Per pair while `logSteps` (an EnergyTracker asked; kept sized by adopt), the law's records of
+    // the step for the energy balance, the walls' in WallContacts::steps.
+    bool logSteps = false;
+    std::vector<ContactStep> steps;
     std::uint64_t version = 0;       // changes whenever the pair list does (caches key on it)
 
     std::size_t size() const { return pairs.size(); }

@@ -5,6 +5,8 @@
 #include <string>
 #include <vector>
 
+#include "Math.hpp"
+
 namespace healdem {
 
 class Scene;
@@ -48,6 +50,10 @@ public:
     // scene.time, scene.step or the walls' loads (updated on thread 0 without a barrier). Any
     // other engine runs on one thread between barriers.
     virtual bool shared() const { return false; }
+    // The columns this engine gives a Recorder that asks for them (Recorder(energy=True): the
+    // EnergyTracker's), and their values now, appended in that order.
+    virtual std::vector<std::string> recordColumns() const { return {}; }
+    virtual void recordValues(std::vector<Real>&) const {}
     // Parameters and state, for state files (pkg/core/StateFile.hpp).
     virtual void save(StateWriter&) const {}
     virtual void load(StateReader&) {}

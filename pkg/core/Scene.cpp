@@ -255,6 +255,7 @@ void Scene::startRun() {
     lastEffectsLine_ = line;
     checkTimeStep(*this, forceDt, [this](const std::string& m) { say(m); });
     claimEngines();
+    contacts.logSteps = false;  // until an EnergyTracker asks
     for (auto& e : engines) e->start(*this);
     fixed_ = fingerprint();
 }
@@ -354,13 +355,13 @@ void Scene::checkEngineOrder() const {
         return -1L;
     };
     for (const char* kind : {"ForceResetter", "Collider", "InteractionLoop", "BackgroundDamping", "WallController",
-                             "NewtonIntegrator", "HealingEngine"})
+                             "NewtonIntegrator", "HealingEngine", "EnergyTracker"})
         if (count(kind) > 1)
             throw std::invalid_argument(std::string("engines: ") + std::to_string(count(kind)) + " " + kind +
                                         "s; a step needs exactly one (each would act once more per step)");
     const long reset = where("ForceResetter"), collider = where("Collider"), loop = where("InteractionLoop"),
                damping = where("BackgroundDamping"), controller = where("WallController"),
-               newton = where("NewtonIntegrator"), healing = where("HealingEngine");
+               newton = where("NewtonIntegrator"), healing = where("HealingEngine"), energy = where("EnergyTracker");
     if (newton < 0) throw std::invalid_argument("engines: no NewtonIntegrator: nothing would move the particles" + example);
     if (reset < 0)
         throw std::invalid_argument("engines: no ForceResetter: forces would add up from step to step" + example);
@@ -379,6 +380,7 @@ void Scene::checkEngineOrder() const {
     order(damping, newton, "BackgroundDamping", "NewtonIntegrator", "its forces would be erased unused");
     order(loop, controller, "InteractionLoop", "WallController", "the walls would move on last step's loads");
     order(loop, healing, "InteractionLoop", "HealingEngine", "it detects damage from the forces of the step");
+    order(newton, energy, "NewtonIntegrator", "EnergyTracker", "it needs the step's new velocities");
     for (const Wall& w : walls)
         if (w.mode != WallMode::Fixed && controller < 0)
             throw std::invalid_argument("engines: wall " + w.name() + " is " +

@@ -28,6 +28,7 @@ struct WallContacts {
     std::vector<Vector3r> xi;  // empty unless the scene has friction
     std::vector<std::int32_t> near;
     std::vector<Real> nearLoad;
+    std::vector<ContactStep> steps;  // per particle while contacts.logSteps (ContactStore.hpp)
 };
 
 struct PeriodicCell {

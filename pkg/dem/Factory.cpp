@@ -5,6 +5,7 @@
 #include "../common/NewtonIntegrator.hpp"
 #include "../common/Recorder.hpp"
 #include "BackgroundDamping.hpp"
+#include "EnergyTracker.hpp"
 #include "HealMat.hpp"
 #include "HealingEngine.hpp"
 #include "InteractionLoop.hpp"
@@ -21,6 +22,7 @@ std::shared_ptr<Engine> makeEngine(const std::string& name) {
     if (name == "NewtonIntegrator") return std::make_shared<NewtonIntegrator>();
     if (name == "Recorder") return std::make_shared<Recorder>();
     if (name == "HealingEngine") return std::make_shared<HealingEngine>();
+    if (name == "EnergyTracker") return std::make_shared<EnergyTracker>();
     return nullptr;
 }
 

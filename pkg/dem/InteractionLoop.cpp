@@ -6,6 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "ContactTable.hpp"
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
 #include "LudingLanes.hpp"
@@ -41,6 +42,7 @@ struct PairView {
     Vector3r *force, *torque, *xi;  // xi: null without tangential history
     Real* deltaMax;
     NormalSnapshot* snapshot;       // null unless an engine asked for the law's values (healing)
+    ContactStep* steps;             // null unless an EnergyTracker asked for them
     const HealPhys* unitPhys;       // per material pair (Ip2 with a12 = 1)
     const HealPhys* onlyPhys;       // every particle of one material: its pair's (else null)
     std::size_t nMat;
@@ -62,10 +64,40 @@ HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r
 // candidates are already clear, so write only when there is something to drop.
 HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
     if (v.snapshot) v.snapshot[k] = NormalSnapshot{0, 0, 0};
+    if (v.steps) v.steps[k].touching = false;
     if (v.deltaMax[k] != 0) {
         v.deltaMax[k] = 0;
         if (v.xi) v.xi[k].setZero();
     }
+}
+
+// The energy balance's record of one evaluation of the law (ContactStep), `before` the δmax it
+// started from. Plastic dissipation: the growth of δmax along the virgin line k1 δ costs
+// g(δmax) = k1 δmax²/2 - E(δmax, δmax), the work put in less what the un/reloading line returns
+// (exact for any step that crosses δmax or δ*); lowering δmax on the adhesive branch leaves E at
+// fixed δ unchanged (both lines pass through (δ, -k'c δ)), so it dissipates nothing. Sliding: the
+// spring's energy drop from ξ_trial to ξ, by the trapezoid the leapfrog's work makes of it,
+// kt/2 (ξ_trial - ξ)·(ξ_trial - v_t Δt + ξ) (doc/energy.md).
+template <class Fx>
+HEALDEM_INLINE ContactStep contactStep(std::int32_t i, std::int32_t j, const ScGeom& g, const HealPhys& p, Real kc,
+                                       Real before, const HealHistory& h, const LudingForce& f, bool spring, Real dt) {
+    ContactStep r;
+    r.touching = true;
+    r.i = i, r.j = j;
+    r.normal = g.normal, r.armI = g.armI, r.armJ = g.armJ, r.deltaDot = g.deltaDot;
+    r.vt = Fx::friction ? g.vt : Vector3r::Zero();
+    r.delta = g.delta, r.deltaMax = h.deltaMax, r.kc = kc, r.k1 = p.k1, r.slope = p.plasticSlope;
+    r.fHys = f.fHys;
+    r.fDashpot = Fx::normalViscosity ? p.gamma_n * g.deltaDot : Real(0);
+    r.stored = storedNormalEnergy(g.delta, h.deltaMax, p, kc);
+    auto lost = [&](Real d) { return p.k1 * d * d / 2 - storedNormalEnergy(d, d, p, kc); };
+    r.plastic = h.deltaMax > before ? lost(h.deltaMax) - lost(before) : Real(0);
+    const bool tangential = Fx::friction && spring;
+    r.kt = tangential ? p.kt : Real(0);
+    r.gammaT = Fx::tangentialViscosity ? p.gamma_t : Real(0);
+    r.xi = tangential ? h.xi : Vector3r::Zero();
+    r.slip = tangential && f.slip ? p.kt / 2 * (f.xiTrial - h.xi).dot(f.xiTrial - g.vt * dt + h.xi) : Real(0);
+    return r;
 }
 
 // Force on i and torques on i and j of candidate pair k, i at xi, j at xj moving with vj, wj (j's
@@ -100,6 +132,7 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& 
     const Real kc = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
     LudingForce lf;
     Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, v.dt, h, lf);
+    if (v.steps) v.steps[k] = contactStep<Fx>(pr.i, pr.j, g, phys, kc, v.deltaMax[k], h, lf, v.xi != nullptr, v.dt);
     v.deltaMax[k] = h.deltaMax;
     if (v.snapshot) v.snapshot[k] = NormalSnapshot{lf.fn, g.delta, g.deltaDot};
     f = lf.fn * g.normal;
@@ -122,7 +155,8 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
                     s.cell.enabled ? shift.data() : nullptr, p.radius.data(), p.kc.data(), deltaStar.data(),
                     slope.data(), p.material.data(), p.force.data(), p.torque.data(),
                     c.tangential ? c.xi.data() : nullptr, c.deltaMax.data(),
-                    c.snapshot.empty() ? nullptr : c.snapshot.data(), unitPhys.data(),
+                    c.snapshot.empty() ? nullptr : c.snapshot.data(), c.logSteps ? c.steps.data() : nullptr,
+                    unitPhys.data(),
                     onlyMaterial >= 0 ? &unitPhys[onlyMaterial * (nMat + 1)] : nullptr, nMat, s.dt};
 }
 
@@ -572,11 +606,12 @@ void InteractionLoop::step(Scene& s) {
         return;
     }
     const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_, onlyMaterial_);
+    const bool batched = vectorised && !c.logSteps;  // the energy balance's records come from the scalar law
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
     if (team == 1) {
         NoIntake<Fx> direct{p.force.data(), p.torque.data()};
-        if (!sumBatched<Fx, false>(vectorised, v, 0, c.size(), nullptr, nullptr, direct))
+        if (!sumBatched<Fx, false>(batched, v, 0, c.size(), nullptr, nullptr, direct))
             blockSum<Fx>(v, 0, c.size(), nullptr, nullptr, direct, phys, last);
         wallForces<Fx>(s);
         sumWallLoads(s);
@@ -593,7 +628,7 @@ void InteractionLoop::step(Scene& s) {
         return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], j.pos, j.vel, j.angVel, phys, last, f, qi, qj);
     });
     CrossIntake<Fx::friction> intake = plan_.intake<Fx::friction>(t, p.force.data(), p.torque.data());
-    if (!sumBatched<Fx, true>(vectorised, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(),
+    if (!sumBatched<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(),
                                intake))
         blockSum<Fx>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake, phys, last);
     intake.finish();
@@ -623,6 +658,7 @@ void InteractionLoop::wallForces(Scene& s) {
     };
     WallBatch<Fx> b;
     std::size_t used = 0;
+    const bool batched = batches<Fx> && vectorised && !s.contacts.logSteps;  // as the pairs
     auto flush = [&] {
         if constexpr (batches<Fx>) {
             b.pad(used);
@@ -641,6 +677,7 @@ void InteractionLoop::wallForces(Scene& s) {
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
         const Wall& wall = s.walls[w];
         WallContacts& wc = s.wallContacts[w];
+        ContactStep* log = s.contacts.logSteps ? wc.steps.data() : nullptr;
         // The wall's Verlet list (Collider::buildNear), ascending: this thread's part of it.
         const auto first = std::lower_bound(wc.near.begin(), wc.near.end(), static_cast<std::int32_t>(r.begin));
         const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
@@ -652,6 +689,7 @@ void InteractionLoop::wallForces(Scene& s) {
             if (!(inside > 0)) crossed_[s.rank()] = 1;  // reported by sumWallLoads (a serial part)
             const Real gap = inside - p.radius[i];
             if (gap >= 0) {
+                if (log) log[i].touching = false;
                 if (wc.deltaMax[i] != 0) {
                     wc.deltaMax[i] = 0;
                     if (tang) wc.xi[i].setZero();
@@ -664,13 +702,14 @@ void InteractionLoop::wallForces(Scene& s) {
                 scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
             HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
             const Real kc = Fx::adhesion ? wall.kc : Real(0);
-            if (batches<Fx> && vectorised) {
+            if (batched) {
                 b.take(used++, w, i, &load, g, phys, kc, h);
                 if (used == WallBatch<Fx>::W) flush();
                 continue;
             }
             LudingForce lf;
             Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
+            if (log) log[i] = contactStep<Fx>(static_cast<std::int32_t>(i), -1, g, phys, kc, wc.deltaMax[i], h, lf, tang, s.dt);
             storeHistory(wc.deltaMax, wc.xi, i, tang, h);
             apply(i, lf.fn, g.normal, lf.ft, g.armI);
             load = lf.fn;

@@ -30,6 +30,7 @@ struct LudingForce {
     Real fHys = 0;                   // elasto-plastic-adhesive part f_hys [mg mm/µs²]
     Real fn = 0;                     // total normal force f_hys + γn δ̇ on i along n
     Vector3r ft = Vector3r::Zero();  // tangential force on i
+    Vector3r xiTrial;                // ξ before the Coulomb limit (rotated, plus v_t Δt): the slip's start
     Branch branch = Branch::None;
     bool slip = false;               // Coulomb limit reached this step
 };
@@ -83,6 +84,7 @@ struct Law2_ScGeom_HealPhys_Luding {
         }
         // 2. Elastic trial force.
         xi += g.vt * dt;
+        f.xiTrial = xi;
         f.ft = -p.kt * xi;
         if (Fx::tangentialViscosity) f.ft -= p.gamma_t * g.vt;
         // 3. Coulomb limit, shifted by the adhesion (Luding 2008): zero on the adhesive branch.

@@ -10,6 +10,7 @@ from ._healdem import (
     BackgroundDamping,
     Branch,
     Collider,
+    EnergyTracker,
     Engine,
     ForceResetter,
     HealMat,
@@ -37,11 +38,11 @@ from .results import load_results
 from .sweep import load_sweep
 
 __version__ = "0.1.0"
-# YADE defines Collider, Engine, ForceResetter, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
+# YADE defines Collider, EnergyTracker, Engine, ForceResetter, Ig2_Sphere_Sphere_ScGeom, Ig2_Wall_Sphere_ScGeom,
 # InteractionLoop, LawTester, NewtonIntegrator, Recorder, Scene and Wall too: those stay out of
 # __all__ so that `from healdem import *` in a YADE script hides none of YADE's classes (write
 # `import healdem as hd` and hd.Scene(), hd.ForceResetter(), ...; tests/python/test_yade.py checks it).
-YADE_NAMES = ("Collider", "Engine", "ForceResetter", "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom",
+YADE_NAMES = ("Collider", "EnergyTracker", "Engine", "ForceResetter", "Ig2_Sphere_Sphere_ScGeom", "Ig2_Wall_Sphere_ScGeom",
               "InteractionLoop", "LawTester", "NewtonIntegrator", "Recorder", "Scene", "Wall")
 __all__ = [
     "BackgroundDamping", "Branch", "HealMat", "HealPhys", "HealingEngine", "Ip2_HealMat_HealMat_HealPhys",

@@ -3,7 +3,7 @@
     /usr/bin/python3 -m healdem prepare --out DIR [--n 1728] [--seed 1] [--threads T] [--<parameter> ...]
     /usr/bin/python3 -m healdem compress --tablet DIR --out RUN [--tau-cos 320] [--strain 0.05]
                                          [--healing none|local|preemptive] [--alpha 0.9] [--tau-d 0.004]
-                                         [--k-sh 5] [--dt ...] [--threads T] [--vtk EVERY]
+                                         [--k-sh 5] [--dt ...] [--energy] [--threads T] [--vtk EVERY]
     /usr/bin/python3 -m healdem sweep --out SWEEP (--tablet DIR | --prepare NAME=VALUE ...)
                                       [--grid NAME=V1,V2 ...] [--zip ...] [--table CSV] [--set NAME=VALUE]
                                       [--workers N] [--scheduler tcp://HOST:8786]
@@ -27,7 +27,11 @@ def _add_params(parser, cls, skip=()):
     for f in dataclasses.fields(cls):
         if f.name in skip:
             continue
-        kind = {"int": int, "float": float, "str": str}[f.type if isinstance(f.type, str) else f.type.__name__]
+        kind = {"int": int, "float": float, "str": str, "bool": bool}[f.type if isinstance(f.type, str) else f.type.__name__]
+        if kind is bool:  # a switch: --energy
+            parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, action="store_true", default=f.default,
+                                help=f"{f.metadata.get('doc', '')} (default: off)")
+            continue
         parser.add_argument("--" + f.name.replace("_", "-"), dest=f.name, type=kind, default=f.default,
                             metavar=f.name.upper(), help=f"{f.metadata.get('doc', '')} (default: {f.default})")
 

@@ -28,6 +28,14 @@ from . import tablet as tablet_module
 from .tablet import P, T, load_tablet, need, need_types, run_options, tablet_identity
 
 HEALING = ("none", "local", "preemptive")
+# Fields added since results were first written, with the value that gives the earlier behaviour:
+# a folder written before a field existed is the same run as one with that value.
+ADDED = {"energy": False}
+
+
+def identity(params: dict) -> dict:
+    """`params` (a CompressionParams as a dict) without the fields of ADDED at their earlier value."""
+    return {k: v for k, v in params.items() if not (k in ADDED and v == ADDED[k])}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -43,6 +51,7 @@ class CompressionParams:
     k_sh: float = T("HealingEngine", "k_sh", "healed adhesion kSH [mg/µs²]")
     dt: float = P(0.0, "time step [µs]; 0: the tablet's")
     record_every: int = P(1000, "steps between records")
+    energy: bool = P(False, "the energy balance's columns in series.csv (an EnergyTracker; doc/energy.md)")
     fit_fraction: float = P(0.4, "the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak")
 
     def __post_init__(self):
@@ -78,6 +87,9 @@ def setup(s: hd.Scene, p: CompressionParams, tablet: dict) -> dict:
         k = next(i for i, e in enumerate(s.engines) if isinstance(e, hd.InteractionLoop))
         s.engines.insert(k + 1, hd.HealingEngine(preemptive=p.healing == "preemptive", **{
             n: getattr(p, n) for n in parameters.names("HealingEngine") if n != "preemptive"}))
+    if p.energy:
+        k = next(i for i, e in enumerate(s.engines) if isinstance(e, hd.NewtonIntegrator))
+        s.engines.insert(k + 1, hd.EnergyTracker())
     if p.dt:
         s.dt = p.dt
     return ref
@@ -95,14 +107,18 @@ def record(s: hd.Scene, ref: dict) -> dict:
     c_all, _, _ = measure.coordination(s)
     h = _healing(s)
     fractions = s.healed_fractions()
-    return {"t": s.time - s.dt - ref["t0"], "step": s.step, "strain": (ref["L0"] - lx) / ref["L0"], "stress": sigma,
-            "stress_over_sigma0": sigma / ref["sigma0"], "stress_y": measure.wall_stress(s, "y-", "y+"),
-            "stress_z": measure.wall_stress(s, "z-", "z+"), "kinetic_energy": measure.kinetic_energy(s),
-            "coordination": c_all, "volume_fraction": float(np.sum(4 / 3 * np.pi * s.radius**3) / (lx * ly * lz)),
-            "x_minus": xm.load_position, "x_plus": xp.load_position, "lx": lx, "ly": ly, "lz": lz,
-            "contacts": s.n_contacts, "healing_events": h.events if h else 0,
-            "detections": h.detections if h else 0, "healed_particles": int(s.healed.sum()),
-            "healed_one": fractions["one"], "healed_two": fractions["two"]}
+    row = {"t": s.time - s.dt - ref["t0"], "step": s.step, "strain": (ref["L0"] - lx) / ref["L0"], "stress": sigma,
+           "stress_over_sigma0": sigma / ref["sigma0"], "stress_y": measure.wall_stress(s, "y-", "y+"),
+           "stress_z": measure.wall_stress(s, "z-", "z+"), "kinetic_energy": measure.kinetic_energy(s),
+           "coordination": c_all, "volume_fraction": float(np.sum(4 / 3 * np.pi * s.radius**3) / (lx * ly * lz)),
+           "x_minus": xm.load_position, "x_plus": xp.load_position, "lx": lx, "ly": ly, "lz": lz,
+           "contacts": s.n_contacts, "healing_events": h.events if h else 0,
+           "detections": h.detections if h else 0, "healed_particles": int(s.healed.sum()),
+           "healed_one": fractions["one"], "healed_two": fractions["two"]}
+    for e in s.engines:  # the energy balance (energy=True), doc/energy.md
+        if isinstance(e, hd.EnergyTracker):
+            row.update(e.totals())
+    return row
 
 
 def summarize(series, p: CompressionParams, ref: dict) -> dict:
@@ -227,7 +243,7 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
     if is_results(out):
         series, summary = load_results(out)
         theirs = summary["params"]
-        if theirs.get("compression") != mine:
+        if identity(theirs.get("compression") or {}) != identity(mine):
             raise ValueError(f"{out} holds a compression with other parameters; give another --out")
         if theirs.get("tablet_sha256") is None:
             raise ValueError(f"{out} holds a compression that does not record its tablet's content (an older "
@@ -243,8 +259,9 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
     _check_run(s, ref, p)
     state_path, rows_path = work / "checkpoint.hdem", work / "rows.csv"
     info = _run_info(work)
-    if info is not None and (info["params"] != mine or info.get("tablet_sha256") != ident["sha256"]):
-        what = "other parameters" if info["params"] != mine else f"another tablet ({info.get('tablet_folder')})"
+    same = info is not None and identity(info["params"]) == identity(mine)
+    if info is not None and (not same or info.get("tablet_sha256") != ident["sha256"]):
+        what = "other parameters" if not same else f"another tablet ({info.get('tablet_folder')})"
         raise ValueError(f"{work} holds an interrupted compression with {what}; remove it or give the same "
                          "tablet and parameters to resume it")
     log = []

@@ -87,6 +87,11 @@ def _field_type(name):
 def parse_value(name: str, text: str):
     """A value given as text (the command line, a CSV cell), as its parameter's type."""
     kind = _field_type(name)
+    if kind == "bool":
+        word = str(text).strip().lower()
+        if word not in ("true", "false", "1", "0"):
+            raise ValueError(f"{name} = {text!r} is invalid: must be true or false (or 1, 0)")
+        return word in ("true", "1")
     try:
         if kind == "int":
             value = float(text)
@@ -179,7 +184,7 @@ def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
             folder = out / "tablets" / f"{key}-{_hash(ident['tablet'])}"
         full_com = dataclasses.asdict(compression.CompressionParams(**com))  # checked now
         key = _key(params, [k for k in varied if k in params])
-        plans.append(Run(key, out / "runs" / f"{key}-{_hash({**ident, **full_com})}", folder, tab_params, com,
+        plans.append(Run(key, out / "runs" / f"{key}-{_hash({**ident, **compression.identity(full_com)})}", folder, tab_params, com,
                          {**params, **{k: v for k, v in prepare.items() if k not in params}}))
     return plans
 

@@ -73,7 +73,7 @@ def need_types(params):
     """Every field of a parameter dataclass of its declared type (float: any real number, int: an
     integer, str: a string), before its value is checked: `k_sh="5"` names k_sh."""
     kinds = {"float": (_real, "a number"), "int": (_integer, "an integer"),
-             "str": (lambda x: isinstance(x, str), "a string")}
+             "str": (lambda x: isinstance(x, str), "a string"), "bool": (lambda x: isinstance(x, bool), "True or False")}
     for f in dataclasses.fields(params):
         ok, rule = kinds[f.type if isinstance(f.type, str) else f.type.__name__]
         need(params, ok(getattr(params, f.name)), f.name, rule)

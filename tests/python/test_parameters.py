@@ -24,8 +24,8 @@ def test_keywords_positions_and_unknown_names():
         healdem.Collider(skn=0.1)
     with pytest.raises(TypeError, match=r"Recorder\(\) got interval twice"):
         healdem.Recorder(10, interval=20)
-    with pytest.raises(TypeError, match=r"takes at most 1 positional arguments \(interval\), 2 given"):
-        healdem.Recorder(10, 20)
+    with pytest.raises(TypeError, match=r"takes at most 2 positional arguments \(interval, energy\), 3 given"):
+        healdem.Recorder(10, False, 20)
 
 
 def test_types_are_checked():

@@ -3,8 +3,8 @@
 Every case checks that no position, velocity or force is non-finite and that no particle leaves
 the box; where it makes sense the result is compared with an independent expectation (an
 analytic solution, a bound of the contact law) and its convergence as Δt halves is measured, as
-the observed order p = log2(|e(Δt) − e(Δt/2)| / |e(Δt/2) − e(Δt/4)|). The energy residual of the
-issue's criteria is left out: energy bookkeeping does not exist yet.
+the observed order p = log2(|e(Δt) − e(Δt/2)| / |e(Δt/2) − e(Δt/4)|). Where a case can close its
+energy balance (an EnergyTracker, doc/energy.md) its residual is checked too.
 """
 import math
 
@@ -32,6 +32,19 @@ def order(values):
     """Observed orders of a sequence computed at Δt, Δt/2, Δt/4, ... (self-convergence)."""
     d = np.abs(np.diff(np.asarray(values, dtype=float)))
     return np.log2(d[:-1] / d[1:])
+
+
+def track(s):
+    """An EnergyTracker right after the scene's NewtonIntegrator."""
+    k = next(i for i, e in enumerate(s.engines) if isinstance(e, hd.NewtonIntegrator))
+    s.engines.insert(k + 1, hd.EnergyTracker())
+
+
+def residual(s):
+    """|energy_residual| of the scene's EnergyTracker over the energy that went through it: the
+    walls' work, or the reference energy where no wall worked."""
+    t = next(e for e in s.engines if isinstance(e, hd.EnergyTracker)).totals()
+    return abs(t["energy_residual"]) / max(abs(t["work_walls"]), abs(t["e_reference"]))
 
 
 def assert_sane(s):
@@ -263,6 +276,21 @@ def test_collision_matches_the_analytic_restitution_at_the_paper_s_dt(case):
         assert abs(e - expected) < (5e-5 if resolved else 2e-3), (dt, e, expected)
 
 
+@pytest.mark.parametrize("case", list(CASES))
+def test_a_hard_collision_closes_its_energy_balance(case):
+    """At the paper's Δt, the residual over K0: the kinks of the law cost O(Δt²) each (measured
+    1e-6 to 7e-5); an unresolved adhesive growth time (k'c ≥ 1e4) crosses the pull-off in a step
+    or two, a first-order error like the restitution's above (measured 2e-3)."""
+    mat, v0, a_i, a_j = CASES[case]
+    m12 = reduced_mass(a_i, a_j)
+    s = pair(mat, PAPER_DT, v_rel=v0, a_i=a_i, a_j=a_j, gap=0.37 * v0 * PAPER_DT)
+    track(s)
+    s.run(int(3 * math.pi * math.sqrt(m12 / mat.k1) / PAPER_DT) + 1)
+    assert s.n_contacts == 0
+    resolved = mat.kc == 0 or math.sqrt(m12 / mat.kc) > 5 * PAPER_DT
+    assert residual(s) < (5e-4 if resolved else 5e-3)
+
+
 def test_a_viscous_collision_converges_at_first_order():
     """γn = 5e-5 (Table 1): the dashpot jumps on at the touch and reads half-step velocities."""
     mat = hd.HealMat(kc=0.0, mu=0.0, gamma_t=0.0)
@@ -303,12 +331,12 @@ def tiny_tablet(tmp_path_factory):
     return out, stages
 
 
-def compress(folder, dt, tau=8.0, strain=0.01, healing="none", record_dt=2e-5, **kw):
+def compress(folder, dt, tau=8.0, strain=0.01, healing="none", record_dt=2e-5, energy=False, **kw):
     """The protocol's compression (compression.setup) of the tiny tablet up to `strain`, recorded
     every record_dt; returns the axial stress series and the scene."""
     s, p = tablet.load_tablet(folder)
     s.log = None
-    params = compression.CompressionParams(tau_cos=tau, healing=healing, dt=dt, **kw)
+    params = compression.CompressionParams(tau_cos=tau, healing=healing, dt=dt, energy=energy, **kw)
     ref = compression.setup(s, params, p)
     rec = hd.Recorder(interval=int(round(record_dt / dt)))
     s.engines.append(rec)
@@ -345,10 +373,11 @@ def test_fast_compression_converges_at_first_order(tiny_tablet, healing):
 def test_alpha_below_zero_heals_nearly_every_contact_at_the_first_sweep(tiny_tablet):
     """α = −1: f_n ≤ k'c δ holds for nearly every separating contact, so the first sweep heals them
     all at once (kSH = 1e6, the steepest branch) at the paper's Δt."""
-    sigma, s = compress(tiny_tablet[0], PAPER_DT, strain=0.002, healing="local", alpha=-1.0, k_sh=1e6)
+    sigma, s = compress(tiny_tablet[0], PAPER_DT, strain=0.002, healing="local", alpha=-1.0, k_sh=1e6, energy=True)
     h = next(e for e in s.engines if isinstance(e, hd.HealingEngine))
     assert s.healed.mean() > 0.5 and h.events > 0
     assert np.isfinite(sigma).all()
+    assert residual(s) < 1e-3, residual(s)
 
 
 def test_quasi_static_compression_agrees_with_half_the_dt(tiny_tablet):
@@ -367,6 +396,7 @@ def test_adhesive_walls_pulling_a_tablet_apart_stay_bounded(tiny_tablet):
     s, p = tablet.load_tablet(tiny_tablet[0])
     s.log = None
     s.dt = PAPER_DT
+    track(s)
     for w, v in (("x-", -0.02), ("x+", 0.02)):
         wall = s.wall(w)
         wall.kc = 20 * p["k2"]
@@ -383,6 +413,7 @@ def test_adhesive_walls_pulling_a_tablet_apart_stay_bounded(tiny_tablet):
             worst = min(worst, wall.load)
             assert wall.load >= -max(wall.contacts, 1) * pull_off
     assert worst < 0, "the walls never pulled"
+    assert residual(s) < 1e-3, residual(s)
 
 
 def test_pressure_walls_at_ten_times_ps_push_overlaps_far_past_delta_star(tiny_tablet):
@@ -391,8 +422,10 @@ def test_pressure_walls_at_ten_times_ps_push_overlaps_far_past_delta_star(tiny_t
     s.dt = PAPER_DT
     for w in s.walls:
         w.set_pressure(hd.Schedule.cosine_ramp(p["p0_ratio"] * p["ps"], 10 * p["ps"], s.time, 0.2))
+    track(s)
     s.run(80_000)
     assert_sane(s)
+    assert residual(s) < 1e-3, residual(s)
     pairs = s.contact_pairs
     d = np.linalg.norm(s.pos[pairs[:, 0]] - s.pos[pairs[:, 1]], axis=1)
     ai, aj = s.radius[pairs[:, 0]], s.radius[pairs[:, 1]]

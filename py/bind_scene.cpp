@@ -27,6 +27,7 @@
 #include "../pkg/dem/ContactTable.hpp"
 #include "../pkg/dem/EnergyTracker.hpp"
 #include "../pkg/dem/HealingEngine.hpp"
+#include "../pkg/dem/NetworkBound.hpp"
 #include "../pkg/dem/InteractionLoop.hpp"
 #include "../pkg/dem/Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "../pkg/dem/Law2_ScGeom_HealPhys_Luding.hpp"
@@ -491,6 +492,18 @@ total normal force on i along the normal (with the dashpot) [mg mm/µs² = 1e3 N
 tangential force on i; branch: 1 loading, 2 un/reloading, 3 limit, 4 adhesive; slip: at the
 Coulomb limit; e_normal: the energy stored in the normal spring (the work it returns when the
 contact opens slowly; negative on an adhesive contact), e_tangential: kt |xi|²/2 [mg mm²/µs²].)doc")
+        .def("network_bound", [](const Scene& s) {
+            const std::vector<Spring> springs = networkSprings(s);
+            py::dict d;
+            d["dt_network"] = networkTimeStep(springs, s.particles.mass);
+            d["dt_gershgorin"] = gershgorinTimeStep(springs, s.particles.mass);
+            d["contacts"] = springs.size();
+            return d;
+        }, R"doc(The stability bound of the contact network as it is now, as a run checks it (at its start and
+at each new contact list; doc/stability.md): dt_network = 2/omega_max [µs] of the undamped
+translational springs (k2 along the normal, kt across where there is friction; walls fixed) by
+power iteration, dt_gershgorin the cheap bound below it that the run tries first, and the number
+of touching contacts. healdem.measure.network_time_step is the same by numpy.)doc")
         .def("time_step", [](Scene& s) {
             if (!s.running()) s.effects = deriveEffects(s);  // inside a run its effects stand
             return timeStepDict(estimateTimeStep(s));

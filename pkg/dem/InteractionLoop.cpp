@@ -10,8 +10,10 @@
 #include "Ip2_HealMat_HealMat_HealPhys.hpp"
 #include "Law2_ScGeom_HealPhys_Luding.hpp"
 #include "LudingLanes.hpp"
+#include "NetworkBound.hpp"
 #include "ScGeom.hpp"
 #include "../core/FieldState.hpp"
+#include "../core/TimeStep.hpp"
 
 namespace healdem {
 
@@ -469,6 +471,27 @@ void InteractionLoop::start(Scene& scene) {
     plan_.invalidate();  // the run starts with equal shares (Scene::run)
     recheck(scene);
     if (scene.placedByHand()) checkInitialOverlaps(scene);
+    firstStep_ = true;
+    checkNetwork(scene);  // the contacts a scene brings (a tablet); those of a new list at its first step
+}
+
+void InteractionLoop::checkNetwork(const Scene& s) const {
+    if (s.forceDt) return;
+    const std::vector<Spring> springs = networkSprings(s);
+    const std::vector<Real>& mass = s.particles.mass;
+    if (s.dt <= gershgorinTimeStep(springs, mass)) return;  // surely stable: no iteration needed
+    const Real bound = networkTimeStep(springs, mass);
+    if (s.dt <= bound) return;
+    const TimeStepInfo info = estimateTimeStep(s);
+    std::ostringstream m;
+    m.precision(4);
+    m << "dt = " << s.dt << " µs is above the stability bound of the contact network at step " << s.step << ": "
+      << bound << " µs (" << springs.size() << " touching contacts; " << bound / info.dtStable
+      << " of the one-contact bound dt_stable = " << info.dtStable << " µs, which a particle with several contacts "
+      << "exceeds: doc/stability.md); the run would not come to rest. Lower dt below " << bound
+      << " µs (the recommended dt is " << info.dtRecommended << " µs), or set force_dt = True to run anyway";
+    if (firstStep_) throw std::invalid_argument(m.str());
+    throw UnstableRunError(m.str());
 }
 
 void InteractionLoop::recheck(Scene& scene) {
@@ -590,6 +613,7 @@ void InteractionLoop::step(Scene& s) {
         const bool kept = team > 1 && plan_.holds(s);
         if (kept) plan_.count(s, s.rank());
         const bool ok = s.serial([&] {
+            checkNetwork(s);
             sizePairConstants(s);
             pairVersion_ = c.version;
             if (kept) {

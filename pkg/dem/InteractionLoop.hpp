@@ -44,7 +44,10 @@ public:
     void start(Scene& scene) override;
     // The wall constants (μ_wall may have changed) and the kernel of the scene's effect set.
     void recheck(Scene& scene) override;
-    void action(Scene& scene) override { (this->*kernel_)(scene); }
+    void action(Scene& scene) override {
+        (this->*kernel_)(scene);
+        if (scene.rank() == 0) firstStep_ = false;  // read by thread 0 only (checkNetwork, a serial part)
+    }
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
 
@@ -58,6 +61,9 @@ private:
     void wallForces(Scene& scene);
     void sumWallLoads(Scene& scene);
     void checkInitialOverlaps(Scene& scene) const;
+    // A new contact list: dt against the network's bound (NetworkBound.hpp) unless force_dt;
+    // refuses the run's first step (std::invalid_argument), stops a later one (UnstableRunError).
+    void checkNetwork(const Scene& scene) const;
     void refreshPairConstants(const Scene& scene);  // all of them (one thread)
     void sizePairConstants(const Scene& scene);
     void setPairConstants(const Scene& scene, std::size_t k0, std::size_t k1);  // of pairs [k0, k1)
@@ -75,6 +81,7 @@ private:
     std::vector<Vector3r> pairShift_;  // periodic image offset shift ⊙ L of each pair
     std::uint64_t pairVersion_ = ~std::uint64_t(0);
 
+    bool firstStep_ = false;           // the run's first step is to come
     ThreadPlan plan_;                  // several threads: shares, cross entries, halo
     std::vector<char> crossed_;        // per thread: a centre on or beyond a wall this step
 };

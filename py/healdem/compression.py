@@ -183,16 +183,9 @@ def _check_run(s, ref, p: CompressionParams):
         raise ValueError(f"dt = {s.dt:g} µs is invalid: above this tablet's stability bound {ts['dt_stable']:.4g} µs "
                          f"(set by {ts['stiffest']}); give dt <= {ts['dt_recommended']:.3g} µs (the recommended), "
                          "or 0 for the tablet's own")
-    # The one-contact bound is not the packing's: its contact network has faster modes
-    # (doc/stability.md); a dt between the two runs without an error and never settles.
-    net = measure.network_time_step(s)
-    if s.dt > net["dt_network"]:
-        raise ValueError(f"dt = {s.dt:g} µs is invalid: above the stability bound of this tablet's contact network, "
-                         f"{net['dt_network']:.4g} µs ({net['ratio']:.2f} of the one-contact bound {ts['dt_stable']:.4g} "
-                         f"µs: a packing has faster modes, doc/stability.md); give dt <= {ts['dt_recommended']:.3g} µs "
-                         "(the recommended), or 0 for the tablet's own")
     log, s.log = s.log, None
-    s.start()  # what else the run would refuse (the healing engine's parameters, the walls)
+    s.start()  # what else the run would refuse (the healing engine's parameters, the walls, a dt above
+    # the contact network's own bound, which is below the one-contact bound: doc/stability.md)
     s.log = log
 
 

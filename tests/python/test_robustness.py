@@ -587,13 +587,14 @@ def test_a_folder_holding_only_the_temporary_of_a_killed_first_write_is_taken_up
 
 def test_a_dt_above_the_tablet_s_network_bound_is_refused_though_below_the_one_contact_bound(tiny_tablet, tmp_path):
     """Between the network's bound and the one-contact dt_stable a packing runs without an error
-    and never settles (doc/stability.md): a compression refuses such a dt up front."""
+    and never settles (doc/stability.md): every run refuses such a dt up front (the compression's
+    before it writes anything)."""
     s, params = tablet.load_tablet(tiny_tablet)
     compression.setup(s, compression.CompressionParams(), params)
     net = healdem.measure.network_time_step(s)
     assert net["ratio"] < 1
     dt = 0.5 * (net["dt_network"] + net["dt_stable"])
-    with pytest.raises(ValueError, match="above the stability bound of this tablet's contact network"):
+    with pytest.raises(ValueError, match="above the stability bound of the contact network at step"):
         compression.compress(tiny_tablet, tmp_path / "r", **{**RUN, "dt": dt})
     assert not (tmp_path / "r").exists() and not (tmp_path / "r.partial").exists()
 

@@ -7,6 +7,7 @@ the observed order p = log2(|e(Δt) − e(Δt/2)| / |e(Δt/2) − e(Δt/4)|). Wh
 energy balance (an EnergyTracker, doc/energy.md) its residual is checked too.
 """
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from healdem import compression, measure, tablet
 from scenes import engines
 from test_restitution import analytic_restitution
 
+ROOT = pathlib.Path(__file__).resolve().parents[2]
 PAPER_DT = 5e-6  # µs, Herbst & Luding's Δt (tc/100 of their lightest pair)
 TINY = dict(n=27, seed=3, t_max1=2.0, t_max2=2.0, t0=0.5, tr1=0.7, tr2=0.2, tr3=0.2)  # test_protocol's SHORT, smaller
 
@@ -182,7 +184,7 @@ def test_the_bound_is_sharp_for_one_contact_and_above_it_is_refused(zeta):
         assert torn or softened
 
 
-def chain(n, fraction_of_bound, steps=3000):
+def chain(n, fraction_of_bound, steps=3000, force=True):
     """n spheres of radius a0 in a line, every contact adopted just past δ* (limit branch, k1 =
     0.05 k2, kc = 10 k2 holds them), at rest, at `fraction_of_bound` of dt_stable. Returns the
     scene and the largest overlap change seen."""
@@ -195,7 +197,7 @@ def chain(n, fraction_of_bound, steps=3000):
     s.engines = engines(adopt=True)
     s.log = None
     s.dt = fraction_of_bound * s.time_step()["dt_stable"]
-    s.force_dt = True
+    s.force_dt = force  # the chain's own bound is under test: past the network check
     s.run(steps)
     assert_sane(s)
     return s
@@ -213,14 +215,42 @@ def test_a_chain_is_stable_below_its_own_bound_which_is_lower_than_dt_stable():
     assert torn.n_contacts < n - 1                               # the alternating mode grew and tore it
 
 
-@pytest.mark.xfail(strict=True, reason="dt_stable is the bound of one contact on the lightest pair; a particle "
-                   "with several contacts has faster modes: a chain of 8 is unstable above 0.718 dt_stable "
-                   "(test above), and the 64-particle tablet of test_protocol's SHORT stops coming to rest between "
-                   "0.85 and 0.9 dt_stable (E_kin/N stays ~1e-10, the box swells), with no error; a run accepts "
-                   "these dt silently (doc/stability.md)")
-def test_a_run_that_the_bound_accepts_stays_stable():
-    s = chain(8, 0.9)
-    assert s.n_contacts == 7
+def test_a_dt_above_the_network_s_bound_is_refused_at_the_start():
+    """dt_stable is the bound of one contact; the chain of 8 is unstable above 0.718 of it (test
+    above). The run checks dt against its contact network's own bound (NetworkBound.hpp: the
+    undamped translational springs by power iteration) and refuses 0.9 dt_stable; 0.7 runs."""
+    with pytest.raises(ValueError, match=r"above the stability bound of the contact network at step 0: .* \(7 "
+                                         r"touching contacts; 0.73\d* of the one-contact bound"):
+        chain(8, 0.9, force=False)
+    assert chain(8, 0.7, force=False).n_contacts == 7
+
+
+def test_a_network_that_stiffens_past_dt_during_a_run_stops_it_loudly():
+    """Eight spheres closing into a chain at 0.9 dt_stable: no contact when the run starts, the
+    chain's bound is crossed at the contact list that first holds it (rebuilt every step here)."""
+    mat = hd.HealMat(k1=0.25, kc=50.0, mu=0.0, gamma_t=0.0)
+    a = 0.005
+    s = hd.Scene()
+    s.add_material(mat)
+    s.add_spheres([[k * (2 * a + 1e-5), 0, 0] for k in range(8)], [a] * 8,
+                  velocities=[[-(k - 3.5) * 1e-3, 0, 0] for k in range(8)])
+    s.engines = engines(collider=hd.Collider(rebuild_every=1))
+    s.log = None
+    s.dt = 0.9 * s.time_step()["dt_stable"]
+    with pytest.raises(hd.UnstableRunError, match="above the stability bound of the contact network at step"):
+        s.run(20_000)
+    assert s.step > 10 and s.network_bound()["contacts"] > 0  # stopped when it closed, not at the start
+    assert_sane(s)
+
+
+def test_the_network_bound_is_the_same_by_the_engine_and_by_numpy():
+    """Scene.network_bound (C++, what a run checks) against measure.network_time_step (numpy,
+    another start vector) on the stored paper-size tablet; Gershgorin's bound lies below both."""
+    s, _ = tablet.load_tablet(ROOT / "scripts/data/tablet_1728")
+    mine, numpy = s.network_bound(), measure.network_time_step(s)
+    assert mine["dt_network"] == pytest.approx(numpy["dt_network"], rel=1e-9)
+    assert mine["dt_gershgorin"] < mine["dt_network"]
+    assert mine["contacts"] == len(s.contact_forces()["i"])
 
 
 def test_a_collision_at_the_bound_stays_finite_and_separates():

@@ -2,6 +2,7 @@
 elsewhere (doc/robustness.md, issue 23 parts 3 and 5): each refused with a message naming what is
 wrong, leaving nothing half-written and losing nothing completed. Tiny scenes and tablets; the
 cases other test files cover are listed in doc/robustness.md with their tests."""
+import contextlib
 import json
 import math
 import os
@@ -396,6 +397,23 @@ def _wait_for(path, p, timeout=60):
         time.sleep(0.02)
 
 
+@contextlib.contextmanager
+def held_child(code, gate):
+    """A Python child running `code` (which holds itself at a gate: writes <gate>.held, then waits
+    for <gate>): yields the process once it is held; leaving opens the gate, and the child must
+    then end cleanly."""
+    p = subprocess.Popen([sys.executable, "-c", f"import sys; sys.path[:0] = [{PKG!r}]\n" + textwrap.dedent(code)],
+                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        _wait_for(gate.with_suffix(".held"), p)
+        yield p
+        gate.write_text("")
+        assert p.wait(timeout=120) == 0, p.communicate()
+    finally:
+        if p.poll() is None:
+            p.kill()
+
+
 def test_a_second_compression_into_the_same_folder_is_refused_at_once(tiny_tablet, whole_run, tmp_path):
     """Before: two compressions into one `out` shared its partial folder; one with other
     parameters replaced the other's finished results, one removing the partial folder broke the
@@ -404,20 +422,12 @@ def test_a_second_compression_into_the_same_folder_is_refused_at_once(tiny_table
     code = HOLD.format(gate=str(gate)) + f"""
     compression.compress({str(tiny_tablet)!r}, {str(out)!r}, checkpoint_s=0, **{RUN!r})
     """
-    p = subprocess.Popen([sys.executable, "-c", f"import sys; sys.path[:0] = [{PKG!r}]\n" + textwrap.dedent(code)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _wait_for(gate.with_suffix(".held"), p)
+    with held_child(code, gate) as p:
         for kw in (RUN, {**RUN, "strain": 0.01}):          # the same run, and one with other parameters
             with pytest.raises(ValueError, match=rf"results folder {re.escape(str(out))} is being written by another "
                                                  rf"process \(pid {p.pid}\)"):
                 compression.compress(tiny_tablet, out, **kw)
         assert not out.exists()
-        gate.write_text("")
-        assert p.wait(timeout=120) == 0, p.communicate()
-    finally:
-        if p.poll() is None:
-            p.kill()
     assert (out / "series.csv").read_bytes() == (whole_run / "series.csv").read_bytes()
     assert sorted(x.name for x in tmp_path.iterdir()) == ["gate", "gate.held", "r"]   # no lock, no partial left
     series, _ = compression.compress(tiny_tablet, out, **RUN)           # and the next call gets the result
@@ -441,18 +451,10 @@ def test_a_second_preparation_of_the_same_folder_is_refused_at_once(tiny_tablet,
     measure.kinetic_energy = kinetic_energy
     tablet.prepare({str(out)!r}, progress=False, **{TINY!r})
     """
-    p = subprocess.Popen([sys.executable, "-c", f"import sys; sys.path[:0] = [{PKG!r}]\n" + textwrap.dedent(code)],
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        _wait_for(gate.with_suffix(".held"), p)
+    with held_child(code, gate) as p:
         with pytest.raises(ValueError, match=rf"tablet folder {re.escape(str(out))} is being written by another "
                                              rf"process \(pid {p.pid}\)"):
             tablet.prepare(out, progress=False, **TINY)
-        gate.write_text("")
-        assert p.wait(timeout=120) == 0, p.communicate()
-    finally:
-        if p.poll() is None:
-            p.kill()
     assert (out / "tablet.hdem").read_bytes() == (tiny_tablet / "tablet.hdem").read_bytes()
     assert not list(tmp_path.glob(".t.lock"))
 

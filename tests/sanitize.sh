@@ -107,6 +107,19 @@ SELECTED=(
   $T/test_stability.py::test_collision_matches_the_analytic_restitution_at_the_paper_s_dt
   $T/test_stability.py::test_an_overlap_far_past_delta_star_leaves_at_the_limit_branch_speed
   $T/test_stability.py::test_the_bound_is_sharp_for_one_contact_and_above_it_is_refused
+  # - the contact network's bound (NetworkBound.cpp): refused at the start, stopped mid-run, and
+  #   against numpy on the paper-size tablet;
+  $T/test_stability.py::test_a_dt_above_the_network_s_bound_is_refused_at_the_start
+  $T/test_stability.py::test_a_network_that_stiffens_past_dt_during_a_run_stops_it_loudly
+  $T/test_stability.py::test_the_network_bound_is_the_same_by_the_engine_and_by_numpy
+  # - the energy balance (EnergyTracker, the loop's per-contact records): pairs with spins and
+  #   sliding, walls in both modes, a saved and resumed run, and a tablet on 1 and 2 threads
+  #   (the records of the cross entries).
+  $T/test_energy.py::test_a_linear_spring_and_its_dashpot_close_to_rounding
+  $T/test_energy.py::test_the_residual_at_the_law_s_kinks_falls_as_dt_squared
+  $T/test_energy.py::test_the_walls_work_goes_into_the_balance
+  $T/test_energy.py::test_a_run_split_and_saved_midway_accumulates_the_same_totals
+  $T/test_energy.py::test_tracking_leaves_the_run_bit_identical_on_any_thread_count
 )
 
 # Not run here, and why. The files named in SELECTED leave their other tests to the normal pass

@@ -183,9 +183,10 @@ def _check_run(s, ref, p: CompressionParams):
         raise ValueError(f"dt = {s.dt:g} µs is invalid: above this tablet's stability bound {ts['dt_stable']:.4g} µs "
                          f"(set by {ts['stiffest']}); give dt <= {ts['dt_recommended']:.3g} µs (the recommended), "
                          "or 0 for the tablet's own")
+    # What else the run would refuse: the healing engine's parameters, the walls, a dt above the
+    # contact network's own bound, which is below the one-contact bound (doc/stability.md).
     log, s.log = s.log, None
-    s.start()  # what else the run would refuse (the healing engine's parameters, the walls, a dt above
-    # the contact network's own bound, which is below the one-contact bound: doc/stability.md)
+    s.start()
     s.log = log
 
 

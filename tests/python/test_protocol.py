@@ -1,5 +1,6 @@
 """The tablet preparation, the compression, their results folders and the command line, at small
 N and with the stages shortened (the paper's durations are minutes of simulated µs)."""
+import dataclasses
 import json
 import os
 import signal
@@ -126,6 +127,26 @@ def test_results_folders_round_trip(small_tablet, tmp_path):
     assert not list(tmp_path.glob("run.*"))  # no temporary or partial folder left
     with pytest.raises(ValueError, match="is not a results folder: it has no series.csv"):
         healdem.load_results(tmp_path)
+
+
+def test_a_results_folder_written_before_a_parameter_was_added_is_still_the_same_run(small_tablet, tmp_path):
+    """compression.ADDED: a folder whose params.json lacks a later field (energy) at the value that
+    gives the earlier behaviour is that run, not one "with other parameters"; so is a sweep's run
+    folder name (the hash leaves such fields out)."""
+    out, _ = small_tablet
+    run = tmp_path / "run"
+    first, _ = compression.compress(out, run, tau_cos=8.0, strain=0.01, progress=False)
+    params = json.loads((run / "params.json").read_text())
+    del params["compression"]["energy"]
+    (run / "params.json").write_text(json.dumps(params))
+    again, _ = compression.compress(out, run, tau_cos=8.0, strain=0.01, progress=False)  # not refused, not rerun
+    assert again.equals(first)
+    with pytest.raises(ValueError, match="holds a compression with other parameters"):
+        compression.compress(out, run, tau_cos=8.0, strain=0.01, energy=True, progress=False)
+    plain = healdem.sweep.plan(tmp_path / "s", [{"alpha": 0.5}], tablet_folder=out)[0]
+    older = dataclasses.asdict(compression.CompressionParams(alpha=0.5))
+    del older["energy"]
+    assert plain.folder.name.endswith(healdem.sweep._hash({"tablet_folder": str(out.resolve()), **older}))
 
 
 def test_an_interrupted_compression_resumes_bit_identically(small_tablet, tmp_path):

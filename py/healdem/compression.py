@@ -75,7 +75,8 @@ def setup(s: hd.Scene, p: CompressionParams, tablet: dict) -> dict:
     """The tablet made ready for the test: wall motions and pressures, the healing engine, dt.
     Returns the reference values (t0, L0, σ0, p0)."""
     t0 = s.time
-    s.engines = [e for e in s.engines if not isinstance(e, hd.Recorder)]  # records come from here
+    # Records come from here, and an energy balance (energy=True) starts with the compression.
+    s.engines = [e for e in s.engines if not isinstance(e, (hd.Recorder, hd.EnergyTracker))]
     xm, xp = s.wall("x-"), s.wall("x+")
     ref = {"t0": t0, "step0": s.step, "L0": xp.position - xm.position, "sigma0": tablet["k2"] / tablet["radius_mean"],
            "p0": tablet["p0_ratio"] * tablet["ps"]}

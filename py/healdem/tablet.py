@@ -129,6 +129,8 @@ class TabletParams:
                                 "length [mg mm²/µs²]; 0: the paper's fixed lengths")
     dt: float = P(5e-6, "time step [µs]")
     records: int = P(2000, "rows of each stage's time series (at most about)")
+    energy: bool = P(False, "the energy balance's columns in each stage's series, each stage's from its own first "
+                            "step (an EnergyTracker; doc/energy.md)")
 
     def __post_init__(self):
         need_types(self)
@@ -173,7 +175,7 @@ class TabletParams:
 # Fields added after the first release, with the value that keeps a preparation as it was before:
 # left out of the names made from the parameters at that value (a sweep's folders), so that what
 # an earlier healdem named keeps its name.
-ADDED = {"relax_quiet": 0.0}
+ADDED = {"relax_quiet": 0.0, "energy": False}
 
 
 def identity_params(params: dict) -> dict:
@@ -212,7 +214,7 @@ def initial_scene(p: TabletParams) -> hd.Scene:
     s.set_box([0, 0, 0], [side * pitch] * 3)
     s.engines = [hd.ForceResetter(), hd.Collider(), hd.InteractionLoop(),
                  hd.BackgroundDamping(**{n: getattr(p, n) for n in parameters.names("BackgroundDamping")}), hd.WallController(),
-                 hd.NewtonIntegrator(), hd.Recorder()]
+                 hd.NewtonIntegrator()] + ([hd.EnergyTracker()] if p.energy else []) + [hd.Recorder(energy=p.energy)]
     s.dt = p.dt
     return s
 
@@ -427,6 +429,9 @@ def _prepare(out, p, threads, progress, checkpoint_s):
             if s is None:
                 s = hd.Scene.load(str(folder.state(STAGES[k - 1].name))) if k else initial_scene(p)
             stage.setup(s, p)
+            for e in s.engines:  # each stage's balance from its start: the setup changed kc, μ, the walls
+                if isinstance(e, hd.EnergyTracker):
+                    e.reset()
             current = {"stage": stage.name, "start_step": s.step, "start_time": s.time, "wall_clock_s": 0.0}
             folder.progress["current"] = current
             folder.save_progress()

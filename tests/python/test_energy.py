@@ -158,6 +158,20 @@ def test_a_compression_closes_and_healing_shows_as_its_own_term(tiny_tablet, tmp
     assert (series.e_healing.iloc[-1] != 0) == (healing == "local")
 
 
+def test_every_stage_of_a_preparation_closes_its_own_balance(tmp_path):
+    """prepare(energy=True): each stage's series carries its balance from the stage's start (the
+    stage setups change kc, μ and the walls between runs, which no term books)."""
+    import pandas as pd
+
+    tablet.prepare(tmp_path / "t", progress=False, **TINY, energy=True)
+    for stage in tablet.STAGES:
+        f = pd.read_csv(tmp_path / "t" / f"series_{stage.name}.csv")
+        scale = max(f.work_walls.abs().max(), f.e_reference.abs().max())
+        assert f.energy_residual.abs().max() < 1e-5 * scale, stage.name
+    series, _ = compression.compress(tmp_path / "t", tmp_path / "run", progress=False, tau_cos=8.0, strain=0.01)
+    assert "energy_residual" not in series  # the tablet's tracker does not follow into a compression without it
+
+
 def test_tracking_leaves_the_run_bit_identical_on_any_thread_count(tiny_tablet):
     def run(track, threads):
         s = hd.Scene.load(str(tiny_tablet / "tablet.hdem"))

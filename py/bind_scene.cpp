@@ -464,7 +464,7 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
         .def("contact_forces", [](const Scene& s) {
             const std::vector<ContactRow> rows = contactTable(s);
             const py::ssize_t m = static_cast<py::ssize_t>(rows.size());
-            py::array_t<std::int32_t> i(m), j(m), branch(m);
+            py::array_t<std::int32_t> i(m), j(m), branch(m), healed(m);
             py::array_t<bool> slip(m);
             py::array_t<Real> normal({m, py::ssize_t(3)}), ft({m, py::ssize_t(3)});
             std::vector<py::array_t<Real>> scalars;
@@ -472,6 +472,7 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
             for (py::ssize_t k = 0; k < m; ++k) {
                 const ContactRow& r = rows[k];
                 i.mutable_at(k) = r.i, j.mutable_at(k) = r.j, branch.mutable_at(k) = r.branch, slip.mutable_at(k) = r.slip;
+                healed.mutable_at(k) = s.particles.healed[r.i] + (r.j >= 0 ? s.particles.healed[r.j] : 0);
                 for (int a = 0; a < 3; ++a) normal.mutable_at(k, a) = r.normal[a], ft.mutable_at(k, a) = r.ft[a];
                 const Real v[] = {r.delta, r.deltaDot, r.deltaMax, r.kc, r.fHys, r.fn, r.eNormal, r.eTangential};
                 for (int a = 0; a < 8; ++a) scalars[a].mutable_at(k) = v[a];
@@ -480,7 +481,7 @@ Units: mm, mg, us. run() executes the engine list in C++.)doc")
             d["i"] = i, d["j"] = j, d["normal"] = normal;
             const char* names[] = {"delta", "delta_dot", "delta_max", "kc", "f_hys", "fn", "e_normal", "e_tangential"};
             for (int a = 0; a < 8; ++a) d[names[a]] = scalars[a];
-            d["ft"] = ft, d["branch"] = branch, d["slip"] = slip;
+            d["ft"] = ft, d["branch"] = branch, d["slip"] = slip, d["healed"] = healed;
             return d;
         }, R"doc(The touching contacts' forces and stored energies for the state as it is (numpy arrays, one
 row per contact: pandas.DataFrame-ready but for the (M, 3) ones): the law evaluated at the current
@@ -491,7 +492,8 @@ evaluation); kc: the contact's k'c [mg/µs²]; f_hys: the elasto-plastic-adhesiv
 total normal force on i along the normal (with the dashpot) [mg mm/µs² = 1e3 N]; ft (M, 3): the
 tangential force on i; branch: 1 loading, 2 un/reloading, 3 limit, 4 adhesive; slip: at the
 Coulomb limit; e_normal: the energy stored in the normal spring (the work it returns when the
-contact opens slowly; negative on an adhesive contact), e_tangential: kt |xi|²/2 [mg mm²/µs²].)doc")
+contact opens slowly; negative on an adhesive contact), e_tangential: kt |xi|²/2 [mg mm²/µs²];
+healed: how many of the contact's particles are healed (0, 1 or 2; a wall counts as not healed).)doc")
         .def("network_bound", [](const Scene& s) {
             const std::vector<Spring> springs = networkSprings(s);
             py::dict d;

@@ -140,11 +140,10 @@ def contact_table(scene) -> dict:
     t = {k: v[pair] for k, v in t.items()}
     i, j = t["i"].astype(np.int64), t["j"].astype(np.int64)
     a = np.asarray(scene.radius)
-    healed = np.asarray(scene.healed)
     return {"i": i, "j": j, "branch": t["normal"] * (a[i] + a[j] - t["delta"])[:, None], "delta": t["delta"],
             "delta_max": t["delta_max"], "fn": t["fn"], "ft": t["ft"], "law_branch": t["branch"],
             "e_normal": t["e_normal"], "e_tangential": t["e_tangential"],
-            "healed_partners": (healed[i] + healed[j]).astype(np.int32)}
+            "healed_partners": t["healed"]}
 
 
 def write_contacts(scene, path):

@@ -94,3 +94,15 @@ def test_the_tangential_energy_is_the_spring_s():
     ft2 = np.einsum("ij,ij->i", t["ft"], t["ft"])
     np.testing.assert_allclose(t["e_tangential"], ft2 / (2 * healdem.HealMat().kt), rtol=1e-9, atol=1e-30)
     assert t["slip"].any() and (~t["slip"]).any()
+
+
+def test_healed_counts_the_contact_s_healed_particles():
+    s = periodic_packing(velocity=0.01)
+    s.log = None
+    s.run(10)
+    s.healed[::3] = 1
+    t = s.contact_forces()
+    h = np.asarray(s.healed)
+    wall = t["j"] < 0
+    np.testing.assert_array_equal(t["healed"][~wall], h[t["i"][~wall]] + h[t["j"][~wall]])
+    assert set(np.unique(t["healed"])) <= {0, 1, 2} and (t["healed"] == 2).any()

@@ -43,6 +43,9 @@ struct ContactStep {
     Real fHys, fDashpot, gammaT;     // f_hys, γn δ̇ (0 without normal viscosity), γt (0 without)
     Real stored;                     // the normal spring's stored energy at (δ, δmax, k'c)
     Real plastic, slip;              // dissipated by δmax growth and by sliding in this evaluation
+    // At the step a contact opens (touching false): the energy of the tangential spring the law
+    // drops with its history, kt |ξ|²/2 + kt ξ·v_t Δt/2 at the half step; 0 once the tracker took it.
+    Real released = 0;
 };
 
 struct ContactStore {

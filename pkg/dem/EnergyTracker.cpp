@@ -46,6 +46,12 @@ namespace {
 struct Sums {
     Real walls = 0, elastic = 0, dashN = 0, dashT = 0, plastic = 0, friction = 0, healing = 0;
 
+    // A contact that opened in this step: the law dropped its spring with the history, and the
+    // spring's energy with it.
+    void opened(ContactStep& r) {
+        friction += r.released;
+        r.released = 0;
+    }
     // One contact's record of the step, its relative surface velocity of i against j now being
     // vRel (the new half-step velocities, along the step's normal) and its k'c now kcNow.
     void add(const ContactStep& r, const Vector3r& vRel, Real kcNow, Real dt) {
@@ -88,20 +94,26 @@ void EnergyTracker::action(Scene& s) {
         damping += gammaBr_ * p.radius[i] * p.radius[i] * wm.dot(wm + w) / 2 * dt;
     }
     Sums sum;
-    const ContactStore& c = s.contacts;
+    ContactStore& c = s.contacts;
     for (std::size_t k = 0; k < c.steps.size(); ++k) {
-        const ContactStep& r = c.steps[k];
-        if (!r.touching) continue;
+        ContactStep& r = c.steps[k];
+        if (!r.touching) {
+            if (r.released != 0) sum.opened(r);
+            continue;
+        }
         const Vector3r vRel = p.vel[r.i] - p.vel[r.j] + cross(r.normal, r.armI * p.angVel[r.i] + r.armJ * p.angVel[r.j]);
         sum.add(r, vRel, contactKc(p.kc[r.i], p.kc[r.j]), dt);
     }
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
         const Wall& wall = s.walls[w];
-        const WallContacts& wc = s.wallContacts[w];
+        WallContacts& wc = s.wallContacts[w];
         const Real uMean = (wallVel_[w] + wall.velocity) / 2;
         for (const std::int32_t i : wc.near) {
-            const ContactStep& r = wc.steps[i];
-            if (!r.touching) continue;
+            ContactStep& r = wc.steps[i];
+            if (!r.touching) {
+                if (r.released != 0) sum.opened(r);
+                continue;
+            }
             Vector3r vRel = p.vel[i] + r.armI * cross(r.normal, p.angVel[i]);
             vRel[wall.axis] -= wall.velocity;
             sum.add(r, vRel, r.kc, dt);  // walls never heal

@@ -102,6 +102,14 @@ HEALDEM_INLINE ContactStep contactStep(std::int32_t i, std::int32_t j, const ScG
     return r;
 }
 
+// The energy of the tangential spring ξ a contact held, which the law drops with the history at
+// the step it opens: kt |ξ|²/2 + kt ξ·v_t Δt/2, the half-step energy the EnergyTracker held for it
+// (v_t from the relative surface velocity vij of the half-step velocities, along n).
+HEALDEM_INLINE Real releasedSpring(const Vector3r& xi, Real kt, const Vector3r& n, const Vector3r& vij, Real dt) {
+    const Vector3r vt = vij - n.dot(vij) * n;
+    return kt / 2 * xi.dot(xi + vt * dt);
+}
+
 // Force on i and torques on i and j of candidate pair k, i at xi, j at xj moving with vj, wj (j's
 // from the particle arrays, or from the halo for a cross entry); its history updated; false if
 // it does not touch (or its centres coincide: no normal; unreachable after validation, which
@@ -118,6 +126,12 @@ HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& 
     if (!pairTouches(v, k, xi, xj, rij) ||
         !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], v.vel[pr.i], vj,
                                                               v.angVel[pr.i], wj, g)) {
+        if (Fx::friction && v.steps && v.xi && v.deltaMax[k] != 0 && rij.squaredNorm() > 0) {  // it opened now
+            const Vector3r n = rij / rij.norm();
+            const Vector3r vij = v.vel[pr.i] - vj + cross(n, v.radius[pr.i] * v.angVel[pr.i] + v.radius[pr.j] * wj);
+            v.steps[k].released =
+                releasedSpring(v.xi[k], v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]].kt, n, vij, v.dt);
+        }
         dropHistory(v, k);
         return false;
     }
@@ -713,7 +727,15 @@ void InteractionLoop::wallForces(Scene& s) {
             if (!(inside > 0)) crossed_[s.rank()] = 1;  // reported by sumWallLoads (a serial part)
             const Real gap = inside - p.radius[i];
             if (gap >= 0) {
-                if (log) log[i].touching = false;
+                if (log) {
+                    log[i].touching = false;
+                    if (tang && wc.deltaMax[i] != 0) {  // it opened now
+                        const Vector3r n = wall.inwardNormal();
+                        Vector3r vij = p.vel[i] + p.radius[i] * cross(n, p.angVel[i]);
+                        vij[wall.axis] -= wall.velocity;
+                        log[i].released = releasedSpring(wc.xi[i], unitWallPhys_[w * nMat_ + p.material[i]].kt, n, vij, s.dt);
+                    }
+                }
                 if (wc.deltaMax[i] != 0) {
                     wc.deltaMax[i] = 0;
                     if (tang) wc.xi[i].setZero();

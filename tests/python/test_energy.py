@@ -92,7 +92,8 @@ def test_the_residual_at_the_law_s_kinks_falls_as_dt_squared():
     """Contact, δmax growth, the adhesive branch, Coulomb's limit and rotation, all in one oblique
     collision: the residual is a time-discretisation error of order 2."""
     worst = []
-    for dt in (1e-5, 5e-6, 2.5e-6):
+    for dt in (1e-5, 5e-6, 2.5e-6, 1.25e-6):  # (without booking the spring an opening contact drops, the
+        # residual stopped falling at 7e-6 below 2.5e-6)
         s = tracked(hd.HealMat(kc=0.5), dt, 0.0096, v=0.01, vy=0.003, offset=0.003)
         worst.append(residual(s, int(0.02 / dt)))
         assert totals(s)["d_friction"] > 0 and totals(s)["ekin_rot"] > 0  # it slid and spun

@@ -78,7 +78,7 @@ def figure(series, table, summary):
     bx.invert_yaxis()
     bx.axvline(0, color="0.3", lw=0.6)
     bx.legend(fontsize=7)
-    bx.set_xlabel("share of the walls' work (plain: start to peak; hatched: peak to end)", fontsize=8)
+    bx.set_xlabel("share of the walls' work (hatched: after the peak)", fontsize=8)
     worst = np.abs(series.energy_residual - series.energy_residual.iloc[0]).max() / t.work_walls.iloc[-1]
     fig.suptitle(f"N = {summary['n']}, fast local healing, τcos = 320 µs: the energy balance "
                  f"(residual at most {worst:.1e} of the walls' work)", fontsize=10)

@@ -27,6 +27,7 @@ std::vector<Spring> networkSprings(const Scene& s) {
         }
     }
     std::vector<Spring> springs;
+    springs.reserve(c.size());
     for (std::size_t k = 0; k < c.size(); ++k) {
         const Pair& pr = c.pairs[k];
         Vector3r rij = p.pos[pr.i] - p.pos[pr.j];

@@ -29,6 +29,10 @@ using MaskOf = typename Mask<T>::type;
 // m ? a : b, lane by lane.
 HEALDEM_INLINE Real select(bool m, Real a, Real b) { return m ? a : b; }
 HEALDEM_INLINE Batch select(const MaskOf<Batch>& m, const Batch& a, const Batch& b) { return xsimd::select(m, a, b); }
+// Whether any lane's mask is set: a branch no lane needs is skipped (its divisions and square
+// roots are most of the law's cost; a batch rarely holds a sliding or an adhesive contact).
+HEALDEM_INLINE bool anyOf(bool m) { return m; }
+HEALDEM_INLINE bool anyOf(const MaskOf<Batch>& m) { return xsimd::any(m); }
 HEALDEM_INLINE Real sqrtOf(Real x) { return std::sqrt(x); }
 HEALDEM_INLINE Batch sqrtOf(const Batch& x) { return xsimd::sqrt(x); }
 // std::max and std::min exactly (which operand an equal pair returns included).
@@ -102,9 +106,12 @@ HEALDEM_INLINE void normal(Contact<T>& c) {
     T f = c.k1 * d + c.slope * dm * (d - dm);
     const T kcEff = Fx::adhesion ? c.kc : T(0);
     const auto adhesive = f < -kcEff * d;
-    const T lowered = T(0.5) * (d + sqrtOf(d * d + T(4) * (c.k1 + kcEff) * d / c.slope));
-    f = select(adhesive, -kcEff * d, f);
-    c.deltaMax = select(adhesive, lowered, dm);
+    c.deltaMax = dm;
+    if (anyOf(adhesive)) {
+        const T lowered = T(0.5) * (d + sqrtOf(d * d + T(4) * (c.k1 + kcEff) * d / c.slope));
+        f = select(adhesive, -kcEff * d, f);
+        c.deltaMax = select(adhesive, lowered, dm);
+    }
     c.branch = select(adhesive, T(4), select(dm >= c.deltaStar, T(3), select(virgin, T(1), T(2))));
     c.fn = Fx::normalViscosity ? f + c.gammaN * c.deltaDot : f;
 }
@@ -118,8 +125,9 @@ HEALDEM_INLINE void tangential(Contact<T>& c, const T& dt) {
     xi = xi - cn * c.normal;
     const auto turn = (cn * cn >= T(1e-16) * len2) & (len2 > T(0));
     const T eps = cn * cn / len2;
-    const T factor = select(eps < T(1e-6), T(1) + eps * (T(0.5) + T(0.375) * eps),
-                            select(eps < T(1), T(1) / sqrtOf(T(1) - eps), T(0)));
+    const auto small = eps < T(1e-6);
+    T factor = T(1) + eps * (T(0.5) + T(0.375) * eps);
+    if (anyOf(turn & !small)) factor = select(small, factor, select(eps < T(1), T(1) / sqrtOf(T(1) - eps), T(0)));
     xi = select(turn, scaled(xi, factor), xi);
     xi = xi + scaled(c.vt, dt);
     V3<T> ft = (-c.kt) * xi;
@@ -128,6 +136,9 @@ HEALDEM_INLINE void tangential(Contact<T>& c, const T& dt) {
     const T ftMax = c.mu * maxOf(T(0), c.fn + kcEff * c.delta);
     const T ft2 = dot(ft, ft);
     const auto slip = ft2 > ftMax * ftMax;
+    c.ft = ft;
+    c.xi = xi;
+    if (!anyOf(slip)) return;
     const V3<T> sliding = scaled(ft, ftMax / sqrtOf(ft2));
     V3<T> spring = sliding;
     if (Fx::tangentialViscosity) spring = spring + c.gammaT * c.vt;

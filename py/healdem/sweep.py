@@ -32,6 +32,7 @@ import math
 import os
 import pathlib
 import signal
+import threading
 import time
 import traceback
 
@@ -319,6 +320,7 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
     pool, client = _executor(workers, scheduler)
     futures = {}
     bar = _Bar(plans, status, progress)
+    previous = _terminate_as_interrupt()
     try:
         for t in tablets:
             if t not in ready and any(status[r.folder] != "done" for r in plans if r.tablet == t):
@@ -361,6 +363,8 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
         bar.close()
         raise
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
         pool.shutdown(wait=True)
         if client is not None and isinstance(scheduler, str):
             client.close()
@@ -370,6 +374,19 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
     if failed:
         raise SweepFailed(failed)
     return table
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _terminate_as_interrupt():
+    """`kill` (SIGTERM) stops the sweep as Ctrl-C does: the workers save their runs' checkpoints
+    and the command exits in one line (by default the sweep would die alone and leave its workers
+    running their runs to the end). Returns the handler it replaced, or None off the main thread."""
+    if threading.current_thread() is not threading.main_thread():
+        return None
+    return signal.signal(signal.SIGTERM, _interrupt)
 
 
 def _stop_workers(pool, futures, client):

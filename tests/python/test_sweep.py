@@ -132,6 +132,21 @@ def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
     assert "resumed at step" in "".join(f.read_text() for f in out.glob("runs/*/result/log.txt"))
 
 
+def test_kill_stops_the_sweep_and_its_workers_as_ctrl_c_does(tmp_path):
+    """SIGTERM to the sweep (`kill PID`, a batch system's stop) ends it in one line with its
+    workers' runs checkpointed, not with the sweep gone and its workers left running."""
+    out = tmp_path / "S"
+    p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40", "--checkpoint-s", "0"))
+    deadline = time.time() + 300
+    while time.time() < deadline and not list(out.glob("runs/*/result.partial/checkpoint.hdem")):
+        time.sleep(0.05)
+    p.send_signal(signal.SIGTERM)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    statuses = {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
+    assert "interrupted" in statuses and "running" not in statuses
+
+
 def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):
     import fcntl
 

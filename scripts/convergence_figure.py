@@ -1,6 +1,6 @@
 """The convergence plots of doc/stability.md: how results converge as Δt halves.
 
-    /usr/bin/python3 scripts/convergence_figure.py        # about a minute; writes doc/figures/convergence.png
+    /usr/bin/python3 scripts/convergence_figure.py        # under a minute; writes doc/figures/convergence.png
 
 (a) one contact oscillating on its reversible limit branch, without and with its dashpot, against
     the analytic (damped) oscillator;
@@ -28,11 +28,9 @@ A = 0.005  # radius [mm]
 PAPER_DT = 5e-6
 
 
-def engines(damping=None, tracker=False):
-    e = [hd.ForceResetter(), hd.Collider(), hd.InteractionLoop()]
-    e += [damping] if damping else []
-    e += [hd.WallController(), hd.NewtonIntegrator()]
-    return e + ([hd.EnergyTracker()] if tracker else [])
+def tracked_engines():
+    return [hd.ForceResetter(), hd.Collider(), hd.InteractionLoop(), hd.WallController(), hd.NewtonIntegrator(),
+            hd.EnergyTracker()]
 
 
 def oscillator(dt, zeta, periods=2.0, grid=2e-5):
@@ -77,7 +75,7 @@ def oblique(dt):
     s = hd.Scene()
     s.add_material(hd.HealMat(kc=0.5))
     s.add_spheres([[0, 0, 0], [0.0096, 0.003, 0]], [A, A], velocities=[[0.005, 0.003, 0], [-0.005, -0.003, 0]])
-    s.engines = engines(tracker=True)
+    s.engines = tracked_engines()
     s.log = None
     s.dt = dt
     return s
@@ -89,7 +87,7 @@ def on_wall(dt):
     s.add_spheres([[0.02, 0.02, A + 2e-5]], [A], velocities=[[0.001, 0, -0.01]])
     s.set_box([0, 0, 0], [0.04] * 3, mu=0.3, kc=1.0)
     s.wall("z-").set_pressure(hd.Schedule.constant(1e-3))
-    s.engines = engines(tracker=True)
+    s.engines = tracked_engines()
     s.log = None
     s.dt = dt
     return s
@@ -107,11 +105,6 @@ def tablet_stress(folder, dt, tau=8.0, strain=0.01):
     s.run(int(round(round(t_end / record_dt) * record_dt / dt)))
     t = rec.table()
     return float(np.mean(0.5 * (t["x-_stress"] + t["x+_stress"])))
-
-
-def against_finest(values):
-    v = np.asarray(values)
-    return np.abs(v[:-1] - v[-1])
 
 
 def main():

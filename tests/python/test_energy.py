@@ -21,7 +21,7 @@ DISSIPATION = ("d_dashpot_n", "d_dashpot_t", "d_damping", "d_plastic", "d_fricti
 TINY = dict(n=64, seed=3, t_max1=2.0, t_max2=2.0, t0=0.5, tr1=0.7, tr2=0.2, tr3=0.2)
 
 
-def tracked(mat, dt, x, v=0.0, vy=0.0, offset=0.0, adopt=False, damping=None, threads=1):
+def tracked(mat, dt, x, v=0.0, vy=0.0, offset=0.0, adopt=False, damping=None):
     """Two spheres of radius A, j at (x, offset), approaching along x at v and sliding past each
     other at 2 vy, with an EnergyTracker and a Recorder(energy=True) of every step."""
     s = hd.Scene()
@@ -30,7 +30,6 @@ def tracked(mat, dt, x, v=0.0, vy=0.0, offset=0.0, adopt=False, damping=None, th
     s.engines = engines(adopt=adopt, damping=damping) + [hd.EnergyTracker(), hd.Recorder(interval=1, energy=True)]
     s.log = None
     s.dt = dt
-    s.threads = threads
     s.vel[0] = [v / 2, vy, 0]
     s.vel[1] = [-v / 2, -vy, 0]
     return s

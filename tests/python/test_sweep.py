@@ -109,16 +109,22 @@ def test_a_failing_run_is_reported_while_the_others_finish(tmp_path):
     assert r.returncode == 1 and "1 run(s) failed" in err and "Traceback" not in err
 
 
-def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
-    out = tmp_path / "S"
-    # Checkpointing at every record, and SIGINT once a run has stepped: a signal that lands
-    # while a run still loads its tablet stops it with nothing to keep (a race on a busy machine).
+def stopped_sweep(out, signum):
+    """A sweep sent `signum` once a run has stepped (checkpointing at every record: a signal that
+    lands while a run still loads its tablet stops it with nothing to keep, a race on a busy
+    machine); returns the process, ended, and its stderr."""
     p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40", "--checkpoint-s", "0"))
     deadline = time.time() + 300
     while time.time() < deadline and not list(out.glob("runs/*/result.partial/checkpoint.hdem")):
         time.sleep(0.05)
-    p.send_signal(signal.SIGINT)
+    p.send_signal(signum)
     _, err = p.communicate(timeout=120)
+    return p, err
+
+
+def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
+    out = tmp_path / "S"
+    p, err = stopped_sweep(out, signal.SIGINT)
     assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     assert len(err.strip().splitlines()[-1]) < 200
     statuses = {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
@@ -136,12 +142,7 @@ def test_kill_stops_the_sweep_and_its_workers_as_ctrl_c_does(tmp_path):
     """SIGTERM to the sweep (`kill PID`, a batch system's stop) ends it in one line with its
     workers' runs checkpointed, not with the sweep gone and its workers left running."""
     out = tmp_path / "S"
-    p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40", "--checkpoint-s", "0"))
-    deadline = time.time() + 300
-    while time.time() < deadline and not list(out.glob("runs/*/result.partial/checkpoint.hdem")):
-        time.sleep(0.05)
-    p.send_signal(signal.SIGTERM)
-    _, err = p.communicate(timeout=120)
+    p, err = stopped_sweep(out, signal.SIGTERM)
     assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     statuses = {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
     assert "interrupted" in statuses and "running" not in statuses

@@ -35,7 +35,7 @@ ADDED = {"energy": False}
 
 def identity(params: dict) -> dict:
     """`params` (a CompressionParams as a dict) without the fields of ADDED at their earlier value."""
-    return {k: v for k, v in params.items() if not (k in ADDED and v == ADDED[k])}
+    return tablet_module.identity_params(params, ADDED)
 
 
 @dataclasses.dataclass(frozen=True)

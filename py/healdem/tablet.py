@@ -178,9 +178,10 @@ class TabletParams:
 ADDED = {"relax_quiet": 0.0, "energy": False}
 
 
-def identity_params(params: dict) -> dict:
-    """`params` without the fields of ADDED at their earlier behaviour's value."""
-    return {k: v for k, v in params.items() if not (k in ADDED and v == ADDED[k])}
+def identity_params(params: dict, added: dict = ADDED) -> dict:
+    """`params` without the fields of `added` (the tablet's ADDED, or the compression's) at their
+    earlier behaviour's value."""
+    return {k: v for k, v in params.items() if not (k in added and v == added[k])}
 
 
 @dataclasses.dataclass(frozen=True)

@@ -319,7 +319,7 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
     ready = {t for t, p in tablets.items() if p is None or (t / "tablet.hdem").exists()}
     pool, client = _executor(workers, scheduler)
     futures = {}
-    bar = _Bar(plans, status, progress)
+    bar = _Bar(plans, status, progress, _slots(workers, client))
     previous = _terminate_as_interrupt()
     try:
         for t in tablets:
@@ -329,7 +329,7 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
         def submit_runs():
             for r in plans:
                 if status[r.folder] == "waiting" and r.tablet in ready:
-                    status[r.folder] = "running"
+                    status[r.folder] = "queued"
                     futures[pool.submit(_job, "compress", str(r.folder), str(r.tablet), r.compression,
                                         checkpoint_s=checkpoint_s)] = ("run", r)
 
@@ -376,6 +376,13 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
     return table
 
 
+def _slots(workers, client):
+    """How many runs execute at once: the local workers, or the Dask cluster's threads."""
+    if client is not None:
+        return max(1, sum(client.nthreads().values()))
+    return workers or os.cpu_count() or 1
+
+
 def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
@@ -407,10 +414,11 @@ def _stop_workers(pool, futures, client):
 
 
 class _Bar:
-    """Runs done / running / failed / total, and the time left from the measured ms/step."""
+    """Runs done / running / failed / total, and the time left from the measured ms/step.
+    Submitted runs are "queued"; as many of them as there are slots run at once."""
 
-    def __init__(self, plans, status, progress):
-        self.plans, self.status = plans, status
+    def __init__(self, plans, status, progress, slots):
+        self.plans, self.status, self.slots = plans, status, slots
         self.ms = []  # ms per step of the runs finished here
         self.bar = None
         if progress:
@@ -426,17 +434,19 @@ class _Bar:
     def update(self):
         if self.bar is None:
             return
-        counts = {k: sum(1 for v in self.status.values() if v == k) for k in ("done", "running", "failed")}
+        counts = {k: sum(1 for v in self.status.values() if v == k) for k in ("done", "queued", "failed")}
+        running = min(counts["queued"], self.slots)
+        waiting = [r for r in self.plans if self.status[r.folder] in ("waiting", "queued")]
         preparing = len({r.tablet for r in self.plans if self.status[r.folder] == "waiting"})
         left = ""
-        if self.ms:
+        if self.ms and waiting:
             ms = sorted(self.ms)[len(self.ms) // 2]
-            remaining = sum(_expected_steps(r) for r in self.plans if self.status[r.folder] in ("waiting", "running"))
-            running = max(counts["running"], 1)
-            left = f", about {_duration(ms * remaining / 1e3 / running)} left at {ms:.3g} ms/step"
+            remaining = sum(_expected_steps(r) for r in waiting)
+            left = f", about {_duration(ms * remaining / 1e3 / min(self.slots, len(waiting)))} left at {ms:.3g} ms/step"
         self.bar.n = counts["done"] + counts["failed"]
-        tablets = f", {preparing} tablet(s) preparing" if preparing and not counts["running"] else ""
-        self.bar.set_postfix_str(f"{counts['done']} done, {counts['running']} running, {counts['failed']} failed"
+        queued = f", {counts['queued'] - running} queued" if counts["queued"] > running else ""
+        tablets = f", {preparing} tablet(s) preparing" if preparing and not running else ""
+        self.bar.set_postfix_str(f"{counts['done']} done, {running} running{queued}, {counts['failed']} failed"
                                  f"{tablets}{left}", refresh=True)
 
     def close(self):

@@ -188,3 +188,16 @@ def test_a_folder_of_someone_else_s_is_refused_as_sweep_folder(tmp_path):
     with pytest.raises(ValueError, match="not empty"):
         sweep.run(tmp_path, prepare=TINY, grid={"seed": [1]}, fixed=RUN, workers=1, progress=False)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["thesis.tex"]
+
+
+def test_the_progress_shows_as_many_runs_running_as_there_are_workers_and_the_rest_queued(capsys):
+    from types import SimpleNamespace
+
+    plans = [SimpleNamespace(folder=f"r{i}", tablet="t") for i in range(8)]
+    status = {r.folder: "queued" for r in plans}
+    status["r0"] = "done"
+    bar = sweep._Bar(plans, status, progress=True, slots=2)
+    bar.update()
+    bar.close()
+    shown = capsys.readouterr().err
+    assert "1 done, 2 running, 5 queued, 0 failed" in shown

@@ -387,6 +387,7 @@ def _run(s, p, ref, rows, info, threads, progress, checkpoint_s, checkpoint, vtk
     try:
         s.run(until=check, check_every=p.record_every, progress=False)
     finally:
+        # Also on Ctrl-C: the checkpoint saved on the way out keeps the time run since the last one.
+        info["wall_clock_s"] += time.monotonic() - clock["saved"]
         if bar is not None:
             bar.close()
-    info["wall_clock_s"] += time.monotonic() - clock["saved"]

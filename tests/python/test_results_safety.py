@@ -95,14 +95,21 @@ def test_an_interrupted_run_is_not_continued_with_another_tablet(tablets, tmp_pa
 def test_ctrl_c_keeps_the_run_up_to_where_it_stopped(tablets, tmp_path):
     """An interruption with checkpoints far apart (the default 300 s) loses nothing: the state
     and rows of the record it stopped at are saved on the way out."""
-    with pytest.raises(KeyboardInterrupt):
-        _interrupt(tablets[0], tmp_path / "run", at=40)
+    import time
+
     import pandas as pd
 
+    started = time.monotonic()
+    with pytest.raises(KeyboardInterrupt):
+        _interrupt(tablets[0], tmp_path / "run", at=40)
+    elapsed = time.monotonic() - started
     kept = pd.read_csv(tmp_path / "run.partial" / "rows.csv")
-    assert len(kept) == 40 and "interrupted at strain" in json.loads(
-        (tmp_path / "run.partial" / "progress.json").read_text())["log"][-1]
-    resumed, _ = compression.compress(tablets[0], tmp_path / "run", **{**FAST, "strain": 0.03})
+    progress = json.loads((tmp_path / "run.partial" / "progress.json").read_text())
+    assert len(kept) == 40 and "interrupted at strain" in progress["log"][-1]
+    # the wall clock of those 40 records is kept too (it was lost: 0 s without a periodic checkpoint)
+    assert 0 < progress["wall_clock_s"] <= elapsed
+    resumed, summary = compression.compress(tablets[0], tmp_path / "run", **{**FAST, "strain": 0.03})
+    assert summary["wall_clock_s"] > progress["wall_clock_s"]
     whole, _ = compression.compress(tablets[0], tmp_path / "whole", **{**FAST, "strain": 0.03})
     assert resumed.equals(whole)
 

@@ -4,7 +4,7 @@ no-healing and fast-healing compressions of the paper-size tablet, with the scat
 independently prepared tablets (seeds 1, 2, 3) as the yardstick (doc/accuracy-cost.md).
 
     /usr/bin/python3 scripts/studies/accuracy_cost.py [--work DIR] [--out doc/results/accuracy_cost]
-        [--parts ref,dt,tau_cos,seeds,n,relax] [--workers 2] [--report-only]
+        [--parts ref,dt,tau_cos,seeds,noise,combos,n,relax] [--workers 2] [--report-only]
 
 Parts (each one sweep, healdem.sweep, in WORK/<part>/; a rerun skips what is done and resumes
 what was interrupted, so Ctrl-C and a later rerun lose nothing):
@@ -13,6 +13,11 @@ what was interrupted, so Ctrl-C and a later rerun lose nothing):
            tablet; a packing's own bound is lower, doc/stability.md)
   tau_cos  τcos = 160, 80, 32, 8 µs
   seeds    the reference settings on the seed 2 and seed 3 tablets: the scatter
+  noise    the reference with Δt × (1 ± 1e-6): the same tablet and, but for rounding, the same
+           physics; how far the trajectories part is the noise floor of any one run (the
+           systematic error of an economy shows only above it)
+  combos   the best economies together on the seed 1 tablet: Δt = tc/20 with τcos = 80 and 32 µs,
+           Δt = dt_stable/2 with τcos = 80 µs
   n        N = 216, 512, 1000, 1728, 4096, prepared by the sweep with the relaxation stopped when
            quiet (relax_quiet = 1e-22), seed 1
   relax    the N = 1728 tablet of part n branched after its release with relax_quiet = 1e-20 and
@@ -42,7 +47,8 @@ from healdem.io import atomic_path, write_json  # noqa: E402
 CASES = {name: {**FIXED, **FIG8[name][0]} for name in ("none", "fast")}
 METRICS = ["sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events"]
 TABLET_METRICS = ["volume_fraction", "coordination", "L0"]
-PARTS = ["ref", "dt", "tau_cos", "seeds", "n", "relax", "records"]
+PARTS = ["ref", "dt", "tau_cos", "seeds", "noise", "combos", "n", "relax", "records"]
+NOT_ECONOMIES = ["ref", "seeds", "noise"]  # the yardsticks
 
 
 class Setup:
@@ -61,6 +67,7 @@ class Setup:
             self.tau_cos = [4.0]
             self.n = [27, 64]
             self.quiet, self.quiets = 1e-20, [1e-18]
+            self.combos = [(20, 2.0)]
         else:
             self.prepare = {}
             self.seed_tablets = {1: ROOT / "scripts/data/tablet_1728", 2: ROOT / "scripts/data/tablet_1728_seed2",
@@ -69,6 +76,7 @@ class Setup:
             self.tau_cos = [160.0, 80.0, 32.0, 8.0]
             self.n = [216, 512, 1000, 1728, 4096]
             self.quiet, self.quiets = 1e-22, [1e-20, 1e-24]
+            self.combos = [(20, 80.0), (20, 32.0), ("stable/2", 80.0)]  # (Δt as tc/k or dt_stable/2, τcos)
 
     def runs(self, **change):
         return [{**CASES[c], **self.compression, **change} for c in CASES]
@@ -82,6 +90,11 @@ def time_scales(folder):
     compression.setup(s, p, params)
     ts = s.time_step()
     return {"tc": ts["tc"], "dt_stable": ts["dt_stable"], "dt": s.dt}
+
+
+def combo_dt(ts, what):
+    """Δt [µs] of a combination: tc/k for a number k, or half the one-contact bound."""
+    return round(0.5 * ts["dt_stable"] if what == "stable/2" else ts["tc"] / what, 9)
 
 
 def _sweep(part, su, runs, workers, **where):
@@ -108,6 +121,14 @@ def run_parts(su, parts, workers):
     if "seeds" in parts:
         for s in (2, 3):
             _sweep(f"seed{s}", su, su.runs(), workers, tablet=su.seed_tablets[s])
+    if "noise" in parts:
+        ts = time_scales(ref_tablet)
+        _sweep("noise", su, [r for e in (1e-6, -1e-6) for r in su.runs(dt=ts["dt"] * (1 + e))], workers,
+               tablet=ref_tablet)
+    if "combos" in parts:
+        ts = time_scales(ref_tablet)
+        _sweep("combos", su, [r for d, t in su.combos for r in su.runs(dt=combo_dt(ts, d), tau_cos=t)], workers,
+               tablet=ref_tablet)
     if "n" in parts:
         runs = [{**r, "n": n} for n in su.n for r in su.runs()]
         _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
@@ -151,7 +172,8 @@ def collect(su):
         tab_info = tablet_row(tab)
         for _, r in t[t["status"] == "done"].iterrows():
             rows.append({"part": part, "economy": economy,
-                         "value": r[column] if column in r else extra.get("value", float("nan")),
+                         "value": column(r) if callable(column) else r[column] if column in r else
+                         extra.get("value", float("nan")),
                          "case": _case_of(r), **{m: r[m] for m in METRICS}, **tab_info, "steps": r["steps"],
                          "wall_clock_s": r["wall_clock_s"], **extra})
 
@@ -161,6 +183,9 @@ def collect(su):
     add("tau_cos", w / "tau_cos", "τcos [µs]", "tau_cos", tab=su.seed_tablets[1])
     for s in (2, 3):
         add("seeds", w / f"seed{s}", "seed", "seed", tab=su.seed_tablets[s], value=s)
+    add("noise", w / "noise", "Δt [µs]", "dt", tab=su.seed_tablets[1])
+    add("combos", w / "combos", "Δt [µs] / τcos [µs]", lambda r: f"{r['dt']:.4g}/{r['tau_cos']:g}",
+        tab=su.seed_tablets[1])
     if (w / "n" / "sweep.csv").exists():
         for n in su.n:
             try:
@@ -219,12 +244,13 @@ def errors(frame):
     return frame
 
 
-def scatter(frame):
-    """The sample-to-sample scatter of each metric and case: the standard deviation over the
-    seed-1 reference and the seeds part, relative to their mean."""
+def scatter(frame, part="seeds"):
+    """The spread of each metric and case: the standard deviation over the seed-1 reference and
+    the runs of `part`, relative to their mean. "seeds": the sample-to-sample scatter (three
+    tablets); "noise": the noise floor (one tablet, Δt changed by 1e-6)."""
     out = {}
     for case in CASES:
-        rows = frame[((frame["part"] == "ref") | (frame["part"] == "seeds")) & (frame["case"] == case)]
+        rows = frame[((frame["part"] == "ref") | (frame["part"] == part)) & (frame["case"] == case)]
         if len(rows) < 3:
             continue
         out[case] = {m: float(rows[m].std(ddof=1) / abs(rows[m].mean())) for m in METRICS + TABLET_METRICS
@@ -249,19 +275,19 @@ def figure(frame, out):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, len(CASES), figsize=(11, 4.2), sharey=True)
-    markers = dict(dt="o", tau_cos="s", seeds="*", n="^", relax="D", records="x")
+    markers = dict(dt="o", tau_cos="s", seeds="*", noise="P", combos="v", n="^", relax="D", records="x")
     for ax, case in zip(axes, CASES):
         rows = frame[(frame["case"] == case) & (frame["part"] != "ref")]
         floor = 1e-5  # an error of 0 drawn at the floor
         for part, g in rows.groupby("part"):
             ax.scatter(g["wall_clock_s"], g["error"].clip(lower=floor), marker=markers.get(part, "."), label=part)
             for _, r in g.iterrows():
-                ax.annotate(f"{r['value']:g}", (r["wall_clock_s"], max(r["error"], floor)), fontsize=6,
+                ax.annotate(label(r["value"]), (r["wall_clock_s"], max(r["error"], floor)), fontsize=6,
                             xytext=(3, 3), textcoords="offset points")
         ref = frame[(frame["part"] == "ref") & (frame["case"] == case)]
         for t in ref["wall_clock_s"]:
             ax.axvline(t, color="k", lw=0.8, ls=":", label="reference")
-        econ = rows[rows["part"] != "seeds"]
+        econ = rows[~rows["part"].isin(NOT_ECONOMIES)]
         pts = list(zip(econ["wall_clock_s"], econ["error"].clip(lower=floor)))
         front = sorted((pts[i] for i in pareto(pts)))
         if front:
@@ -279,11 +305,15 @@ def figure(frame, out):
     plt.close(fig)
 
 
+def label(value):
+    return value if isinstance(value, str) else f"{value:g}"
+
+
 def choices(frame, spread):
     """For each case and error bound, the fastest economy within it."""
     out = {}
     for case in CASES:
-        rows = frame[(frame["case"] == case) & ~frame["part"].isin(["ref", "seeds"])]
+        rows = frame[(frame["case"] == case) & ~frame["part"].isin(NOT_ECONOMIES)]
         bounds = {"1%": 0.01, "5%": 0.05, "10%": 0.10}
         if case in spread:
             bounds["scatter"] = None
@@ -312,7 +342,8 @@ def report(su, out):
     with atomic_path(out / "accuracy_cost.csv") as tmp:
         frame.to_csv(tmp, index=False, float_format="%.6g")
     spread = scatter(frame)
-    write_json(out / "summary.json", {"scatter": spread, "choices": choices(frame, spread),
+    write_json(out / "summary.json", {"scatter": spread, "noise_floor": scatter(frame, "noise"),
+                                      "choices": choices(frame, spread),
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": compression.version()})
     figure(frame, out / "pareto.png")

@@ -28,6 +28,6 @@ def test_the_accuracy_cost_study_runs_every_part_and_reports_them(tmp_path, monk
     stages = pd.read_csv(next((tmp_path / "work" / "relax" / "tablets").glob("*")) / "stages.csv")
     assert "quiet" in set(stages["ended_by"].iloc[3:])
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary["scatter"]) == {"none", "fast"}
+    assert set(summary["scatter"]) == set(summary["noise_floor"]) == {"none", "fast"}
     assert (out / "pareto.png").stat().st_size > 10_000
     del sys.modules["accuracy_cost"]

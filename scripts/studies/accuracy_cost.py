@@ -155,7 +155,8 @@ def tablet_row(folder):
 
     st = pd.read_csv(pathlib.Path(folder) / "stages.csv")
     last = st.iloc[-1]
-    return {"volume_fraction": last["volume_fraction"], "coordination": last["coordination"], "L0": last["lx"],
+    n = json.loads((pathlib.Path(folder) / "params.json").read_text())["params"]["n"]
+    return {"n": n, "volume_fraction": last["volume_fraction"], "coordination": last["coordination"], "L0": last["lx"],
             "prep_wall_clock_s": float(st["wall_clock_s"].sum()), "prep_steps": int(st["stage_steps"].sum())}
 
 
@@ -231,16 +232,34 @@ def records_rows(su, frame):
 
 def errors(frame):
     """Relative errors [-] of each metric (and of the tablet's) against the reference run of the
-    same case, the largest of them (`error`), and the speed-up of the run's wall clock."""
+    same case, the largest of them (`error`), the cost and the speed-ups.
+
+    The cost [s] is the compression's steps at the reference's measured ms/step (times, for
+    another N, the measured ms/step of that N over the measured ms/step at the reference's N in
+    the same part): the wall clock of a run is also what else the machine did meanwhile, the
+    steps are not. `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's
+    preparation steps over the run's tablet's, at the reference's N."""
+    import pandas as pd
+
     frame = frame.copy()
     ref = frame[frame["part"] == "ref"].set_index("case")
+    ms = frame["wall_clock_s"] / frame["steps"]
+    ms_ref = frame["case"].map(ref["wall_clock_s"] / ref["steps"])
+    same_n = frame[frame["n"] == frame["case"].map(ref["n"])]
+    at_ref_n = same_n.groupby(["part", "case"]).apply(lambda g: (g["wall_clock_s"] / g["steps"]).median())
+    size = pd.Series(1.0, index=frame.index)
+    for i, r in frame[frame["n"] != frame["case"].map(ref["n"])].iterrows():
+        size[i] = ms[i] / at_ref_n.get((r["part"], r["case"]), ms_ref[i])
+    frame["cost_s"] = frame["steps"] * ms_ref * size
+    frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["cost_s"]
+    frame["prep_speedup"] = (frame["case"].map(ref["prep_steps"]) / frame["prep_steps"]).where(
+        frame["n"] == frame["case"].map(ref["n"]))
     for m in METRICS + TABLET_METRICS:
         base = frame["case"].map(ref[m])
         frame[f"err_{m}"] = ((frame[m] - base) / base).abs()
     frame.loc[frame["case"] == "none", "err_healing_events"] = float("nan")  # no healing: 0 / 0
     frame.loc[frame["case"] == "none", "err_xi_max"] = float("nan")
     frame["error"] = frame[[f"err_{m}" for m in METRICS + TABLET_METRICS]].max(axis=1, skipna=True)
-    frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["wall_clock_s"]
     return frame
 
 
@@ -280,21 +299,21 @@ def figure(frame, out):
         rows = frame[(frame["case"] == case) & (frame["part"] != "ref")]
         floor = 1e-5  # an error of 0 drawn at the floor
         for part, g in rows.groupby("part"):
-            ax.scatter(g["wall_clock_s"], g["error"].clip(lower=floor), marker=markers.get(part, "."), label=part)
+            ax.scatter(g["cost_s"], g["error"].clip(lower=floor), marker=markers.get(part, "."), label=part)
             for _, r in g.iterrows():
-                ax.annotate(label(r["value"]), (r["wall_clock_s"], max(r["error"], floor)), fontsize=6,
+                ax.annotate(label(r["value"]), (r["cost_s"], max(r["error"], floor)), fontsize=6,
                             xytext=(3, 3), textcoords="offset points")
         ref = frame[(frame["part"] == "ref") & (frame["case"] == case)]
         for t in ref["wall_clock_s"]:
             ax.axvline(t, color="k", lw=0.8, ls=":", label="reference")
         econ = rows[~rows["part"].isin(NOT_ECONOMIES)]
-        pts = list(zip(econ["wall_clock_s"], econ["error"].clip(lower=floor)))
+        pts = list(zip(econ["cost_s"], econ["error"].clip(lower=floor)))
         front = sorted((pts[i] for i in pareto(pts)))
         if front:
             ax.plot(*zip(*front), "k-", lw=0.8, alpha=0.6, label="Pareto front")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("wall clock of the compression [s]")
+        ax.set_xlabel("cost of the compression [s] (steps at the reference's ms/step)")
         ax.set_title(f"{FIG8[case][2]}", fontsize=9)
         ax.grid(alpha=0.3, which="both")
     axes[0].set_ylabel("largest relative error against the reference")
@@ -325,7 +344,7 @@ def choices(frame, spread):
             else:
                 ok = rows[rows["error"] < b]
             if len(ok):
-                best = ok.sort_values("wall_clock_s").iloc[0]
+                best = ok.sort_values("cost_s").iloc[0]
                 out[case][name] = {"part": best["part"], "value": best["value"], "error": best["error"],
                                    "speedup": best["speedup"]}
     return out
@@ -347,7 +366,7 @@ def report(su, out):
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": compression.version()})
     figure(frame, out / "pareto.png")
-    cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "speedup"]
+    cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "cost_s", "speedup"]
     print(frame[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     return frame
 

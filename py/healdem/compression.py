@@ -30,7 +30,7 @@ from .tablet import P, T, load_tablet, need, need_types, run_options, tablet_ide
 HEALING = ("none", "local", "preemptive")
 # Fields added since results were first written, with the value that gives the earlier behaviour:
 # a folder written before a field existed is the same run as one with that value.
-ADDED = {"energy": False}
+ADDED = {"energy": False, "dt_tc": 0.0}
 
 
 def identity(params: dict) -> dict:
@@ -49,7 +49,9 @@ class CompressionParams:
     alpha: float = T("HealingEngine", "alpha", "detection sensitivity α [-]")
     tau_d: float = T("HealingEngine", "tau_d", "detection interval τD [µs] (1/τD = 250)")
     k_sh: float = T("HealingEngine", "k_sh", "healed adhesion kSH [mg/µs²]")
-    dt: float = P(0.0, "time step [µs]; 0: the tablet's")
+    dt: float = P(0.0, "time step [µs]; 0: the tablet's (or dt_tc's)")
+    dt_tc: float = P(0.0, "time step as a fraction of the contact duration tc [-] (0.05: Δt = tc/20; tc = π √(m12/k2) "
+                          "of the lightest pair, Scene.time_step); 0: dt")
     record_every: int = P(1000, "steps between records")
     energy: bool = P(False, "the energy balance's columns in series.csv (an EnergyTracker; doc/energy.md)")
     fit_fraction: float = P(0.4, "the elastic slope is fitted on 0 < ε <= fit_fraction ε_peak")
@@ -63,6 +65,8 @@ class CompressionParams:
         need(self, math.isfinite(self.tau_d) and self.tau_d >= 0, "tau_d", ">= 0 µs (0: every step)")
         need(self, math.isfinite(self.k_sh) and self.k_sh >= 0, "k_sh", ">= 0 mg/µs²")
         need(self, math.isfinite(self.dt) and self.dt >= 0, "dt", ">= 0 µs (0: the tablet's)")
+        need(self, math.isfinite(self.dt_tc) and 0 <= self.dt_tc <= 1, "dt_tc", "0 <= dt_tc <= 1 (0: dt)")
+        need(self, not (self.dt and self.dt_tc), "dt_tc", f"0 when dt is given (dt = {self.dt!r} µs): one of the two")
         need(self, isinstance(self.record_every, int) and self.record_every >= 1, "record_every", "an integer >= 1")
         need(self, 0 < self.fit_fraction <= 1, "fit_fraction", "0 < fit_fraction <= 1")
 
@@ -93,6 +97,8 @@ def setup(s: hd.Scene, p: CompressionParams, tablet: dict) -> dict:
         s.engines.insert(k + 1, hd.EnergyTracker())
     if p.dt:
         s.dt = p.dt
+    elif p.dt_tc:
+        s.dt = p.dt_tc * s.time_step()["tc"]
     return ref
 
 
@@ -327,7 +333,7 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
     series = pd.DataFrame(rows)
     summary = summarize(series, p, ref)
     steps = s.step - ref["step0"]
-    summary.update(steps=steps, wall_clock_s=info["wall_clock_s"], version=version(), n=s.n,
+    summary.update(steps=steps, time_step=s.dt, wall_clock_s=info["wall_clock_s"], version=version(), n=s.n,
                    ms_per_step=1e3 * info["wall_clock_s"] / max(steps, 1))
     if not math.isfinite(summary["elastic_slope"]):
         say(f"warning: no elastic slope: {summary['elastic_fit_points']} records below "

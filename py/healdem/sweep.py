@@ -46,7 +46,7 @@ __all__ = ["expand", "plan", "run", "load_sweep", "SweepFailed"]
 TABLET_FIELDS = tuple(f.name for f in dataclasses.fields(_tablet.TabletParams))
 COMPRESSION_FIELDS = tuple(f.name for f in dataclasses.fields(compression.CompressionParams))
 SUMMARY_COLUMNS = ("sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events",
-                   "detections", "healed_particles", "steps", "wall_clock_s", "ms_per_step", "version")
+                   "detections", "healed_particles", "steps", "time_step", "wall_clock_s", "ms_per_step", "version")
 
 
 class SweepFailed(RuntimeError):

@@ -130,14 +130,15 @@ def test_results_folders_round_trip(small_tablet, tmp_path):
 
 
 def test_a_results_folder_written_before_a_parameter_was_added_is_still_the_same_run(small_tablet, tmp_path):
-    """compression.ADDED: a folder whose params.json lacks a later field (energy) at the value that
-    gives the earlier behaviour is that run, not one "with other parameters"; so is a sweep's run
+    """compression.ADDED: a folder whose params.json lacks the later fields (energy, dt_tc) at the
+    values that give the earlier behaviour is that run, not one "with other parameters"; so is a sweep's run
     folder name (the hash leaves such fields out)."""
     out, _ = small_tablet
     run = tmp_path / "run"
     first, _ = compression.compress(out, run, tau_cos=8.0, strain=0.01, progress=False)
     params = json.loads((run / "params.json").read_text())
-    del params["compression"]["energy"]
+    for name in compression.ADDED:
+        del params["compression"][name]
     (run / "params.json").write_text(json.dumps(params))
     again, _ = compression.compress(out, run, tau_cos=8.0, strain=0.01, progress=False)  # not refused, not rerun
     assert again.equals(first)
@@ -145,8 +146,26 @@ def test_a_results_folder_written_before_a_parameter_was_added_is_still_the_same
         compression.compress(out, run, tau_cos=8.0, strain=0.01, energy=True, progress=False)
     plain = healdem.sweep.plan(tmp_path / "s", [{"alpha": 0.5}], tablet_folder=out)[0]
     older = dataclasses.asdict(compression.CompressionParams(alpha=0.5))
-    del older["energy"]
+    for name in compression.ADDED:
+        del older[name]
     assert plain.folder.name.endswith(healdem.sweep._hash({"tablet_folder": str(out.resolve()), **older}))
+
+
+def test_dt_tc_sets_the_step_from_the_contact_duration_of_the_stiffest_pair(small_tablet, tmp_path):
+    """Δt = dt_tc · tc, tc = π √(m12/k2): half the period of the two lightest spheres on the
+    unloading branch k2 (Luding 2008 eq. 4 without the dashpot), from the tablet's radii here."""
+    out, _ = small_tablet
+    s, tab = healdem.tablet.load_tablet(out)
+    m1, m2 = tab["density"] * 4 / 3 * np.pi * np.sort(np.asarray(s.radius))[:2] ** 3
+    tc = np.pi * np.sqrt(m1 * m2 / (m1 + m2) / tab["k2"])
+    _, summary = compression.compress(out, tmp_path / "run", tau_cos=8.0, strain=0.01, dt_tc=0.05, progress=False)
+    assert summary["time_step"] == pytest.approx(tc / 20, rel=1e-9)
+    _, default = compression.compress(out, tmp_path / "tablet_dt", tau_cos=8.0, strain=0.01, progress=False)
+    assert default["time_step"] == s.dt
+    with pytest.raises(ValueError, match=r"dt_tc = 0.05 is invalid: must be 0 when dt is given \(dt = 1e-05 µs\)"):
+        compression.CompressionParams(dt=1e-5, dt_tc=0.05)
+    with pytest.raises(ValueError, match=r"dt_tc = 2.0 is invalid: must be 0 <= dt_tc <= 1"):
+        compression.CompressionParams(dt_tc=2.0)
 
 
 def test_an_interrupted_compression_resumes_bit_identically(small_tablet, tmp_path):

@@ -33,7 +33,7 @@ from ._healdem import (
     harmonic_mean,
 )
 from .lawtester import LawTester
-from . import compression, measure, parameters, results, sweep, tablet, units, vtk  # noqa: F401
+from . import compression, measure, parameters, presets, results, sweep, tablet, units, vtk  # noqa: F401
 from .results import load_results
 from .sweep import load_sweep
 

@@ -20,6 +20,7 @@ import sys
 import time
 
 from .compression import CompressionParams, compress
+from .presets import PRESETS
 from .tablet import TabletParams, prepare
 
 
@@ -38,6 +39,12 @@ def _add_params(parser, cls, skip=()):
 
 def _number(x) -> str:
     return "none (see log.txt)" if x is None else f"{x:.4g}"
+
+
+def _add_preset(parser):
+    parser.add_argument("--preset", choices=list(PRESETS), default="paper",
+                        help="named compression settings (doc/accuracy-cost.md); options given beside it win: "
+                             + "; ".join(f"{k}: {v or 'the defaults'}" for k, v in PRESETS.items()) + " (default: paper)")
 
 
 def _add_run_options(parser):
@@ -65,6 +72,7 @@ def main(argv=None) -> int:
     _add_run_options(com)
     com.add_argument("--vtk", dest="vtk_every", type=int, default=0, metavar="EVERY",
                      help="VTK snapshots (ParaView) every EVERY steps into RUN/vtk/, 0: none (default: 0)")
+    _add_preset(com)
     _add_params(com, CompressionParams)
     swp = sub.add_parser("sweep", help="a sweep: many compressions (and their tablets), on local cores or Dask",
                          description="Run the compressions of a grid, zipped lists or a table of parameters (any "
@@ -83,6 +91,7 @@ def main(argv=None) -> int:
     swp.add_argument("--table", metavar="CSV", help="a CSV file, one run per row, parameters as columns")
     swp.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                      help="a parameter fixed for every run (repeatable)")
+    _add_preset(swp)
     swp.add_argument("--workers", type=int, default=None, metavar="N",
                      help="local processes, one thread each (default: the cores)")
     swp.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler (tcp://host:8786) instead of local "
@@ -90,7 +99,12 @@ def main(argv=None) -> int:
     swp.add_argument("--checkpoint-s", type=float, default=300, metavar="S",
                      help="wall-clock seconds between each run's checkpoints (default: 300)")
     args = vars(parser.parse_args(argv))
+    if args["command"] == "compress" and args["preset"] != "paper":
+        com.set_defaults(**PRESETS[args["preset"]])  # the preset's values, below the options given
+        args = vars(parser.parse_args(argv))
     command = args.pop("command")
+    if command == "compress":
+        args.pop("preset")
     if command == "sweep":
         return _sweep(args)
     started = time.monotonic()
@@ -143,7 +157,8 @@ def _sweep(args) -> int:
         table = sweep.run(args["out"], tablet=args["tablet"],
                           prepare=_pairs(args["prepare"], "--prepare", False) if args["prepare"] else None,
                           grid=_pairs(args["grid"], "--grid", True), zipped=_pairs(args["zip"], "--zip", True),
-                          rows=rows, fixed=_pairs(args["set"], "--set", False), workers=args["workers"],
+                          rows=rows, fixed={**PRESETS[args["preset"]], **_pairs(args["set"], "--set", False)},
+                          workers=args["workers"],
                           scheduler=args["scheduler"], checkpoint_s=args["checkpoint_s"])
     except sweep.SweepFailed as e:
         print(f"healdem sweep: {e}", file=sys.stderr)

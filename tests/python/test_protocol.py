@@ -186,6 +186,21 @@ def test_an_interrupted_compression_resumes_bit_identically(small_tablet, tmp_pa
     assert resumed.equals(whole)
 
 
+def test_a_preset_gives_defaults_that_options_given_beside_it_override(small_tablet, tmp_path):
+    out, _ = small_tablet
+    run = ("--tablet", str(out), "--tau-cos", "8", "--strain", "0.005")
+    assert cli("compress", *run, "--out", str(tmp_path / "fast"), "--preset", "fast").returncode == 0
+    assert cli("compress", *run, "--out", str(tmp_path / "mine"), "--preset", "fast", "--dt-tc", "0.1").returncode == 0
+    params = {k: json.loads((tmp_path / k / "params.json").read_text())["compression"] for k in ("fast", "mine")}
+    assert params["fast"]["dt_tc"] == healdem.presets.PRESETS["fast"]["dt_tc"] and params["mine"]["dt_tc"] == 0.1
+    assert params["fast"]["tau_cos"] == params["mine"]["tau_cos"] == 8.0
+    assert healdem.presets.preset("fast", dt_tc=0.1) == {**healdem.presets.PRESETS["fast"], "dt_tc": 0.1}
+    with pytest.raises(ValueError, match="preset = 'quick' is invalid: must be one of paper, fast"):
+        healdem.presets.preset("quick")
+    r = cli("compress", *run, "--out", str(tmp_path / "x"), "--preset", "quick")
+    assert r.returncode == 2 and "invalid choice: 'quick'" in r.stderr
+
+
 def cli(*args):
     env = {**os.environ, "PYTHONPATH": PKG}
     return subprocess.run([sys.executable, "-m", "healdem", *args], capture_output=True, text=True, env=env)

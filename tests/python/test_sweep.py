@@ -201,3 +201,15 @@ def test_the_progress_shows_as_many_runs_running_as_there_are_workers_and_the_re
     bar.close()
     shown = capsys.readouterr().err
     assert "1 done, 2 running, 5 queued, 0 failed" in shown
+
+
+def test_the_sweep_command_takes_a_preset_below_its_own_values(tmp_path):
+    from healdem.__main__ import main
+
+    common = ["--workers", "1", "--preset", "fast"]
+    for name, value in {**TINY, **RUN}.items():
+        common += ["--prepare" if name in TINY else "--set", f"{name}={value}"]
+    assert main(["sweep", "--out", str(tmp_path / "a"), "--grid", "alpha=0.5,0.9", *common]) == 0
+    assert main(["sweep", "--out", str(tmp_path / "b"), "--grid", "dt_tc=0.1", *common]) == 0
+    a, b = healdem.load_sweep(tmp_path / "a"), healdem.load_sweep(tmp_path / "b")
+    assert (a["dt_tc"] == healdem.presets.PRESETS["fast"]["dt_tc"]).all() and list(b["dt_tc"]) == [0.1]

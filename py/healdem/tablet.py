@@ -320,10 +320,14 @@ class _Folder:
         write_json(self.progress_path, self.progress)
 
     def log(self, line, echo=False):
-        """One line of log.txt (appended: every session of a preparation), printed if `echo`."""
+        """One line of log.txt (every session of a preparation), printed if `echo`. The log is
+        rewritten whole into a temporary, then renamed: a kill leaves the old log or the new one,
+        never half a line."""
         stamp = time.strftime("%Y-%m-%d %H:%M:%S")
-        with open(self.dir / "log.txt", "a") as f:
-            f.write(f"{stamp} {line}\n")
+        path = self.dir / "log.txt"
+        old = path.read_text() if path.exists() else ""
+        with atomic_path(path) as tmp:
+            tmp.write_text(f"{old}{stamp} {line}\n")
         if echo:
             print(line, flush=True)
 

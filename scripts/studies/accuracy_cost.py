@@ -41,7 +41,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "scripts"))
 import healdem  # noqa: E402
 from fig8 import CASES as FIG8, FIXED  # noqa: E402
-from healdem import compression, sweep, tablet  # noqa: E402
+from healdem import compression, presets, sweep, tablet  # noqa: E402
 from healdem.io import atomic_path, write_json  # noqa: E402
 
 CASES = {name: {**FIXED, **FIG8[name][0]} for name in ("none", "fast")}
@@ -350,6 +350,32 @@ def choices(frame, spread):
     return out
 
 
+# The paper's studies (doc/protocol.md "The paper's studies"), per tablet: (figure, τcos [µs], runs).
+# Fig. 5's rate axis 1/τcos = 1e-4 ... 1 at two points per decade; Fig. 7 at Fig. 4's moderately
+# fast τcos = 8 with eight α; Figs. 9-11 seven 1/τD; Figs. 12-14 ten kSH/kc up to 1e6.
+STUDIES = [("4", 8.0, 1), ("4", 320.0, 1), *(("5", t, 1) for t in (1e4, 3162.0, 1e3, 316.0, 100.0, 32.0, 10.0, 3.2, 1.0)),
+           ("7", 8.0, 8), ("8", 320.0, 4), ("9-11", 320.0, 7), ("12-14", 320.0, 10)]
+SEEDS = 3
+
+
+def studies_cost(frame, dt_ratio):
+    """Core-hours of the paper's studies on SEEDS tablets, with the reference's measured ms/step:
+    a compression's steps are the reference's times τcos/320 (the same strain of the same
+    tablet), divided by `dt_ratio` (the chosen Δt over the paper's)."""
+    ref = frame[frame["part"] == "ref"]
+    ms = float((ref["wall_clock_s"] / ref["steps"]).mean())
+    steps = float(ref["steps"].mean())
+    runs = sum(count * tau / 320.0 for _, tau, count in STUDIES)  # in reference compressions
+    return SEEDS * runs * steps / dt_ratio * ms / 3600
+
+
+def dt_ratio(su, name):
+    """The Δt of preset `name` over the reference's (the seed 1 tablet's)."""
+    ts = time_scales(su.seed_tablets[1])
+    p = compression.CompressionParams(**presets.preset(name))
+    return (p.dt or p.dt_tc * ts["tc"] or ts["dt"]) / ts["dt"]
+
+
 def report(su, out):
     frame = collect(su)
     out = pathlib.Path(out)
@@ -363,6 +389,8 @@ def report(su, out):
     spread = scatter(frame)
     write_json(out / "summary.json", {"scatter": spread, "noise_floor": scatter(frame, "noise"),
                                       "choices": choices(frame, spread),
+                                      "studies_core_hours": {name: studies_cost(frame, dt_ratio(su, name))
+                                                             for name in presets.PRESETS},
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": compression.version()})
     figure(frame, out / "pareto.png")

@@ -16,7 +16,7 @@ what was interrupted, so Ctrl-C and a later rerun lose nothing):
   noise    the reference with Δt × (1 ± 1e-6): the same tablet and, but for rounding, the same
            physics; how far the trajectories part is the noise floor of any one run (the
            systematic error of an economy shows only above it)
-  combos   the best economies together on the seed 1 tablet: Δt = tc/20 with τcos = 80 and 32 µs,
+  combos   the best economies together on the seed 1 tablet: Δt = tc/20 with τcos = 160, 80, 32 µs,
            Δt = dt_stable/2 with τcos = 80 µs
   n        N = 216, 512, 1000, 1728, 4096, prepared by the sweep with the relaxation stopped when
            quiet (relax_quiet = 1e-22), seed 1
@@ -76,7 +76,7 @@ class Setup:
             self.tau_cos = [160.0, 80.0, 32.0, 8.0]
             self.n = [216, 512, 1000, 1728, 4096]
             self.quiet, self.quiets = 1e-22, [1e-20, 1e-24]
-            self.combos = [(20, 80.0), (20, 32.0), ("stable/2", 80.0)]  # (Δt as tc/k or dt_stable/2, τcos)
+            self.combos = [(20, 160.0), (20, 80.0), (20, 32.0), ("stable/2", 80.0)]  # (Δt as tc/k or dt_stable/2, τcos)
 
     def runs(self, **change):
         return [{**CASES[c], **self.compression, **change} for c in CASES]

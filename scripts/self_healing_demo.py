@@ -1,19 +1,19 @@
 #!/usr/bin/python3
-"""Self-healing, shown in minutes (README command 1).
+"""Self-healing at the paper's size, in minutes (README command 1).
 
-Compresses a tablet without healing, with fast local healing (1/τD = 250, α = 0.9, kSH = 5) and
-with pre-emptive healing (every kc = kSH), prints σmax/σ0 of each and the gains over no healing,
-and writes the stress-strain figure and the three results folders. The tablet is a small one
-prepared here; with --stored, the paper-size one of scripts/data/tablet_1728/.
+Compresses the stored paper-size tablet (scripts/data/tablet_1728: N = 1728, the paper's
+four-step preparation) at the paper's quasi-static rate (τcos = 320 µs) to ε = 0.05 without
+healing, with fast local healing (1/τD = 250, α = 0.9, kSH = 5) and with pre-emptive healing
+(every kc = kSH): Fig. 8 of Herbst & Luding 2008 but its slow case. Prints σmax/σ0 of each and
+the gains over no healing beside the paper's, and writes the stress-strain figure and the sweep
+folder of the three runs (a rerun resumes, or reuses what is done).
 
-What it trades for speed (the embedded default, about 5 minutes on 2 cores): N = 216 instead of
-1728, a shortened relaxation (t0 = 2.5, tr1 = 10, tr2 = tr3 = 2.5 µs instead of 12.5, 200, 50,
-50) and a faster compression (τcos = 32 instead of 320, A_cos = 0.04 mm on a tablet half as long:
-ε_cos = 2 A_cos/L0 = 1.41 against the paper's 0.706, a strain rate 20 times the paper's).
-doc/validation.md sets its gains beside the paper-size run's.
+What it trades for speed: the `fast` preset's time step, Δt = tc/20 instead of the paper's
+5e-6 µs ≈ tc/96, 4.8 times fewer steps; its errors stay below the scatter between tablets
+(doc/accuracy-cost.md). `--preset paper` runs the paper's own Δt (about 5 times longer).
 
-    /usr/bin/python3 scripts/self_healing_demo.py [--out out/self_healing] [--threads 1]
-                                                  [--n 216] [--tau-cos 32]
+    /usr/bin/python3 scripts/self_healing_demo.py [--out out/self_healing] [--tablet DIR]
+                                                  [--preset fast] [--tau-cos 320] [--workers 2]
 """
 import argparse
 import json
@@ -21,61 +21,80 @@ import pathlib
 import sys
 import time
 
-from healdem import compression, tablet
+import healdem
+from healdem import presets, sweep
 from healdem.io import atomic_path
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 STORED = ROOT / "scripts" / "data" / "tablet_1728"
-SMALL = dict(t_max1=10.0, t_max2=10.0, t0=2.5, tr1=10.0, tr2=2.5, tr3=2.5)
-CASES = {"none": {}, "fast": dict(healing="local", tau_d=0.004), "preemptive": dict(healing="preemptive")}
+CASES = {"none": {"healing": "none"}, "fast": {"healing": "local", "tau_d": 0.004},
+         "preemptive": {"healing": "preemptive"}}
+PAPER_GAIN = {"fast": 1.0, "preemptive": 1.5}  # Herbst & Luding 2008 Sect. 5: about +100 % and +150 %
 
 
-def main():
+def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--out", default="out/self_healing", help="folder of the results (default: %(default)s)")
-    ap.add_argument("--threads", type=int, default=1, help="threads (default: %(default)s)")
-    ap.add_argument("--n", type=int, default=216, help="particles of the small tablet (default: %(default)s)")
-    ap.add_argument("--tau-cos", type=float, default=32.0, help="compression period [µs] (default: %(default)s)")
-    ap.add_argument("--stored", action="store_true", help="use the stored paper-size tablet (if present)")
-    args = ap.parse_args()
+    ap.add_argument("--tablet", default=str(STORED), help="the tablet folder (default: the stored paper-size one)")
+    ap.add_argument("--preset", default="fast", choices=list(presets.PRESETS),
+                    help="compression settings, doc/accuracy-cost.md (default: %(default)s)")
+    ap.add_argument("--tau-cos", type=float, default=320.0, help="compression period [µs] (default: %(default)s)")
+    ap.add_argument("--workers", type=int, default=2, help="runs side by side (default: %(default)s)")
+    args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     started = time.monotonic()
-    if args.stored and (STORED / "tablet.hdem").exists():
-        folder = STORED
-        print(f"tablet: the stored paper-size one, {folder}")
-    else:
-        folder = out / f"tablet_{args.n}"
-        print(f"tablet: preparing N = {args.n} in {folder} (shortened relaxation: {SMALL})", flush=True)
-        tablet.prepare(folder, n=args.n, seed=1, threads=args.threads, **SMALL)
-    runs = {name: compression.compress(folder, out / name, threads=args.threads, tau_cos=args.tau_cos, strain=0.05,
-                                       **kw) for name, kw in CASES.items()}
-    summaries = {name: summary for name, (_, summary) in runs.items()}
+    runs = [presets.preset(args.preset, tau_cos=args.tau_cos, strain=0.05, **kw) for kw in CASES.values()]
+    settings = ", ".join(f"{k} = {v}" for k, v in presets.PRESETS[args.preset].items()) or "the paper's settings"
+    print(f"tablet {args.tablet}; preset {args.preset} ({settings}), τcos = {args.tau_cos:g} µs: "
+          f"{len(runs)} compressions on {args.workers} worker(s)", flush=True)
+    try:
+        table = sweep.run(out / "runs", runs=runs, tablet=args.tablet, workers=args.workers)
+    except sweep.SweepFailed as e:
+        print(f"self_healing_demo: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("interrupted: rerun the same command to resume", file=sys.stderr)
+        return 130
+    folders = dict(zip(table["healing"], table["folder"]))
+    results = {name: healdem.load_results(out / "runs" / folders[kw["healing"]] / "result")
+               for name, kw in CASES.items()}
+    base = results["none"][1]["sigma_max_over_sigma0"]
+    gains = {name: s["sigma_max_over_sigma0"] / base - 1 for name, (_, s) in results.items()}
+    n = results["none"][1]["n"]
+    print(f"\nN = {n}, τcos = {args.tau_cos:g} µs, Δt = {results['none'][1]['time_step']:.4g} µs, to strain 0.05:")
+    for name, (_, s) in results.items():
+        paper = f", the paper's about {PAPER_GAIN[name]:+.0%}" if name in PAPER_GAIN else ""
+        print(f"  {name:>10}: sigma_max/sigma0 = {s['sigma_max_over_sigma0']:.4g} at strain {s['strain_at_peak']:.4f}"
+              f" ({gains[name]:+.0%} over none{paper}), {s['healing_events']} healing events,"
+              f" xi_max = {s['xi_max']:.2f}")
+    figure(results, out / "stress_strain.png", f"N = {n}, τcos = {args.tau_cos:g} µs, preset {args.preset}")
+    wall = time.monotonic() - started
+    with atomic_path(out / "summary.json") as tmp:
+        tmp.write_text(json.dumps({"tablet": str(args.tablet), "preset": args.preset, "tau_cos": args.tau_cos,
+                                   "gains_over_none": gains, "cases": {k: s for k, (_, s) in results.items()},
+                                   "wall_clock_s": wall}, indent=2) + "\n")
+    print(f"\nwrote {out}/stress_strain.png, {out}/summary.json and the runs in {out}/runs ({wall:.0f} s)")
+    return 0
+
+
+def figure(results, path, title):
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    base = summaries["none"]["sigma_max_over_sigma0"]
-    print(f"\nN = {summaries['none']['n']}, tau_cos = {args.tau_cos:g} µs, to strain 0.05:")
-    for name, (series, s) in runs.items():
-        gain = s["sigma_max_over_sigma0"] / base - 1
+    for name, (series, s) in results.items():
         ax.plot(series["strain"], series["stress_over_sigma0"], label=f"{name}: σmax/σ0 = {s['sigma_max_over_sigma0']:.3g}")
-        print(f"  {name:>10}: sigma_max/sigma0 = {s['sigma_max_over_sigma0']:.4g} at strain {s['strain_at_peak']:.4f}"
-              f" ({gain:+.0%} over none), {s['healing_events']} healing events, xi_max = {s['xi_max']:.2f}")
     ax.set_xlabel("strain ε")
     ax.set_ylabel("axial stress σ/σ0")
+    ax.set_title(title, fontsize=9)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     fig.tight_layout()
-    with atomic_path(out / "stress_strain.png") as tmp:
+    with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
-    gains = {name: summaries[name]["sigma_max_over_sigma0"] / base - 1 for name in CASES}
-    with atomic_path(out / "summary.json") as tmp:
-        tmp.write_text(json.dumps({"tablet": str(folder), "tau_cos": args.tau_cos, "gains_over_none": gains,
-                                   "cases": summaries, "wall_clock_s": time.monotonic() - started}, indent=2) + "\n")
-    print(f"\nwrote {out}/stress_strain.png, {out}/summary.json and the results folders "
-          f"{', '.join(str(out / n) for n in CASES)} ({time.monotonic() - started:.0f} s)")
+    plt.close(fig)
 
 
 if __name__ == "__main__":

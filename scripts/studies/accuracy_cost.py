@@ -41,7 +41,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "scripts"))
 import healdem  # noqa: E402
 from fig8 import CASES as FIG8, FIXED  # noqa: E402
-from healdem import compression, presets, sweep, tablet  # noqa: E402
+from healdem import compression, sweep, tablet  # noqa: E402
 from healdem.io import atomic_path, write_json  # noqa: E402
 
 CASES = {name: {**FIXED, **FIG8[name][0]} for name in ("none", "fast")}
@@ -176,7 +176,7 @@ def collect(su):
                          "value": column(r) if callable(column) else r[column] if column in r else
                          extra.get("value", float("nan")),
                          "case": _case_of(r), **{m: r[m] for m in METRICS}, **tab_info, "steps": r["steps"],
-                         "wall_clock_s": r["wall_clock_s"], **extra})
+                         "wall_clock_s": r["wall_clock_s"], "version": r["version"], **extra})
 
     w = su.work
     add("ref", w / "ref", "reference", "dt", tab=su.seed_tablets[1], value=0)
@@ -197,7 +197,7 @@ def collect(su):
             for _, r in t[(t["status"] == "done") & (t["n"] == n)].iterrows():
                 rows.append({"part": "n", "economy": "N", "value": n, "case": _case_of(r),
                              **{m: r[m] for m in METRICS}, **tablet_row(folder), "steps": r["steps"],
-                             "wall_clock_s": r["wall_clock_s"]})
+                             "wall_clock_s": r["wall_clock_s"], "version": r["version"]})
     for q in su.quiets:
         add("relax", w / "relax" / f"q={q:g}", "relax_quiet", "relax_quiet",
             tab=w / "relax" / "tablets" / f"relax_quiet={q:g}", value=q)
@@ -226,7 +226,7 @@ def records_rows(su, frame):
             summ = compression.summarize(sub, p, refv)
             rows.append({"part": "records", "economy": "record_every [steps]", "value": k * p.record_every,
                          "case": _case_of(r), **{m: summ[m] for m in METRICS}, **tablet_row(su.seed_tablets[1]),
-                         "steps": r["steps"], "wall_clock_s": r["wall_clock_s"]})
+                         "steps": r["steps"], "wall_clock_s": r["wall_clock_s"], "version": r["version"]})
     return pd.DataFrame(rows)
 
 
@@ -369,11 +369,19 @@ def studies_cost(frame, dt_ratio):
     return SEEDS * runs * steps / dt_ratio * ms / 3600
 
 
-def dt_ratio(su, name):
-    """The Δt of preset `name` over the reference's (the seed 1 tablet's)."""
+def preset_dt_ratios(su):
+    """Per preset, its Δt over the reference's (the seed 1 tablet's); only the paper's (1) with a
+    package older than the presets (a study's pinned build)."""
+    try:
+        from healdem import presets
+    except ImportError:
+        return {"paper": 1.0}
     ts = time_scales(su.seed_tablets[1])
-    p = compression.CompressionParams(**presets.preset(name))
-    return (p.dt or p.dt_tc * ts["tc"] or ts["dt"]) / ts["dt"]
+    out = {}
+    for name in presets.PRESETS:
+        p = compression.CompressionParams(**presets.preset(name))
+        out[name] = (p.dt or p.dt_tc * ts["tc"] or ts["dt"]) / ts["dt"]
+    return out
 
 
 def report(su, out):
@@ -389,10 +397,10 @@ def report(su, out):
     spread = scatter(frame)
     write_json(out / "summary.json", {"scatter": spread, "noise_floor": scatter(frame, "noise"),
                                       "choices": choices(frame, spread),
-                                      "studies_core_hours": {name: studies_cost(frame, dt_ratio(su, name))
-                                                             for name in presets.PRESETS},
+                                      "studies_core_hours": {name: studies_cost(frame, ratio)
+                                                             for name, ratio in preset_dt_ratios(su).items()},
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
-                                      "healdem": compression.version()})
+                                      "healdem": sorted(set(frame["version"]))})
     figure(frame, out / "pareto.png")
     cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "cost_s", "speedup"]
     print(frame[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))

@@ -384,6 +384,33 @@ def preset_dt_ratios(su):
     return out
 
 
+def markdown(frame, spread, floor):
+    """The table of doc/accuracy-cost.md: per run its speed-up and errors [%]; an error at or
+    above the scatter of its metric is bold, and the last column counts the metrics above the
+    noise floor."""
+    short = {"sigma_max_over_sigma0": "σmax/σ0", "strain_at_peak": "ε_peak", "elastic_slope": "C",
+             "xi_max": "ξmax", "healing_events": "events", "volume_fraction": "ν", "coordination": "C_tab",
+             "L0": "L0"}
+    cols = [m for m in METRICS + TABLET_METRICS if frame[f"err_{m}"].fillna(0).gt(0).any()]
+    lines = ["| part | value | case | steps | speed-up | " + " | ".join(f"{short[m]} [%]" for m in cols)
+             + " | above the noise floor |",
+             "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
+    order = {**{p: i for i, p in enumerate(PARTS)}, **{c: i for i, c in enumerate(CASES)}}
+    for _, r in frame.sort_values(["part", "case"], key=lambda c: c.map(order), kind="stable").iterrows():
+        cells = []
+        for m in cols:
+            e = r[f"err_{m}"]
+            text = "" if e != e else f"{100 * e:.2g}"
+            if e == e and e >= spread.get(r["case"], {}).get(m, math.inf):
+                text = f"**{text}**"
+            cells.append(text)
+        above = sum(1 for m in cols if r[f"err_{m}"] == r[f"err_{m}"]
+                    and r[f"err_{m}"] > floor.get(r["case"], {}).get(m, math.inf))
+        lines.append(f"| {r['part']} | {label(r['value'])} | {r['case']} | {r['steps']:.3g} | {r['speedup']:.3g} | "
+                     + " | ".join(cells) + f" | {above if r['case'] in floor else ''} |")
+    return "\n".join(lines) + "\n"
+
+
 def report(su, out):
     frame = collect(su)
     out = pathlib.Path(out)
@@ -394,8 +421,10 @@ def report(su, out):
     frame = errors(frame)
     with atomic_path(out / "accuracy_cost.csv") as tmp:
         frame.to_csv(tmp, index=False, float_format="%.6g")
-    spread = scatter(frame)
-    write_json(out / "summary.json", {"scatter": spread, "noise_floor": scatter(frame, "noise"),
+    spread, floor = scatter(frame), scatter(frame, "noise")
+    with atomic_path(out / "accuracy_cost.md") as tmp:
+        tmp.write_text(markdown(frame, spread, floor))
+    write_json(out / "summary.json", {"scatter": spread, "noise_floor": floor,
                                       "choices": choices(frame, spread),
                                       "studies_core_hours": {name: studies_cost(frame, ratio)
                                                              for name, ratio in preset_dt_ratios(su).items()},

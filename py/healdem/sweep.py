@@ -461,7 +461,7 @@ def _duration(seconds: float) -> str:
         f"{seconds / 3600:.1f} h"
 
 
-_TABLETS = {}  # tablet folder -> (L0 [mm], dt [µs]), read once
+_TABLETS = {}  # tablet folder -> (L0 [mm], dt [µs], tc [µs]), read once
 
 
 def _expected_steps(r: Run) -> float:
@@ -473,9 +473,9 @@ def _expected_steps(r: Run) -> float:
             s, _ = _tablet.load_tablet(r.tablet)
         except (ValueError, RuntimeError, OSError):
             return 0.0
-        _TABLETS[r.tablet] = (s.wall("x+").position - s.wall("x-").position, s.dt)
-    length, dt = _TABLETS[r.tablet]
-    dt = p.dt or dt
+        _TABLETS[r.tablet] = (s.wall("x+").position - s.wall("x-").position, s.dt, s.time_step()["tc"])
+    length, dt, tc = _TABLETS[r.tablet]
+    dt = p.dt or p.dt_tc * tc or dt
     x = min(2.0, p.strain * length / p.a_cos)  # ε = (a_cos/L0)(1 − cos(2π t/τcos))
     return p.tau_cos / (2 * math.pi) * math.acos(1 - x) / dt
 

@@ -302,6 +302,7 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
         with atomic_path(rows_path) as tmp:
             pd.DataFrame(rows).to_csv(tmp, index=False, float_format="%.17g")
         s.save(str(state_path))
+        info["steps_done"] = s.step - ref["step0"]  # for a sweep's time left
         save_info()
 
     vtk = None

@@ -441,7 +441,7 @@ class _Bar:
         left = ""
         if self.ms and waiting:
             ms = sorted(self.ms)[len(self.ms) // 2]
-            remaining = sum(_expected_steps(r) for r in waiting)
+            remaining = sum(max(0.0, _expected_steps(r) - _steps_done(r)) for r in waiting)
             left = f", about {_duration(ms * remaining / 1e3 / min(self.slots, len(waiting)))} left at {ms:.3g} ms/step"
         self.bar.n = counts["done"] + counts["failed"]
         queued = f", {counts['queued'] - running} queued" if counts["queued"] > running else ""
@@ -462,6 +462,14 @@ def _duration(seconds: float) -> str:
 
 
 _TABLETS = {}  # tablet folder -> (L0 [mm], dt [µs], tc [µs]), read once
+
+
+def _steps_done(r: Run) -> float:
+    """Steps an interrupted or running compression had at its last checkpoint (0 without one)."""
+    try:
+        return float(read_json(r.result.with_name(r.result.name + ".partial") / "progress.json").get("steps_done", 0))
+    except (OSError, ValueError):
+        return 0.0
 
 
 def _expected_steps(r: Run) -> float:

@@ -287,37 +287,46 @@ def pareto(points):
     return front
 
 
-def figure(frame, out):
+def figure(frame, out, spread, noise):
+    """Error against cost, log axes, per case: the error in σmax/σ0 (top, with the scatter over
+    the tablets and the noise floor as lines) and the largest error of any metric (bottom), each
+    with the economies' Pareto front."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(CASES), figsize=(11, 4.2), sharey=True)
+    fig, axes = plt.subplots(2, len(CASES), figsize=(11, 8), sharex=True, sharey="row")
     markers = dict(dt="o", tau_cos="s", seeds="*", noise="P", combos="v", n="^", relax="D", records="x")
-    for ax, case in zip(axes, CASES):
+    floor = 1e-5  # an error of 0 drawn at the floor
+    for col, case in enumerate(CASES):
         rows = frame[(frame["case"] == case) & (frame["part"] != "ref")]
-        floor = 1e-5  # an error of 0 drawn at the floor
-        for part, g in rows.groupby("part"):
-            ax.scatter(g["cost_s"], g["error"].clip(lower=floor), marker=markers.get(part, "."), label=part)
-            for _, r in g.iterrows():
-                ax.annotate(label(r["value"]), (r["cost_s"], max(r["error"], floor)), fontsize=6,
-                            xytext=(3, 3), textcoords="offset points")
         ref = frame[(frame["part"] == "ref") & (frame["case"] == case)]
-        for t in ref["wall_clock_s"]:
-            ax.axvline(t, color="k", lw=0.8, ls=":", label="reference")
-        econ = rows[~rows["part"].isin(NOT_ECONOMIES)]
-        pts = list(zip(econ["cost_s"], econ["error"].clip(lower=floor)))
-        front = sorted((pts[i] for i in pareto(pts)))
-        if front:
-            ax.plot(*zip(*front), "k-", lw=0.8, alpha=0.6, label="Pareto front")
-        ax.set_xscale("log")
-        ax.set_yscale("log")
-        ax.set_xlabel("cost of the compression [s] (steps at the reference's ms/step)")
-        ax.set_title(f"{FIG8[case][2]}", fontsize=9)
-        ax.grid(alpha=0.3, which="both")
-    axes[0].set_ylabel("largest relative error against the reference")
-    axes[0].legend(fontsize=7)
+        for ax, column in zip(axes[:, col], ("err_sigma_max_over_sigma0", "error")):
+            for part, g in rows.groupby("part"):
+                ax.scatter(g["cost_s"], g[column].clip(lower=floor), marker=markers.get(part, "."), label=part)
+                for _, r in g.iterrows():
+                    ax.annotate(label(r["value"]), (r["cost_s"], max(r[column], floor)), fontsize=6,
+                                xytext=(3, 3), textcoords="offset points")
+            for t in ref["wall_clock_s"]:
+                ax.axvline(t, color="k", lw=0.8, ls=":", label="reference")
+            if column != "error":
+                for yard, style, name in ((spread, "--", "scatter (3 tablets)"), (noise, "-.", "noise floor")):
+                    if case in yard:
+                        ax.axhline(yard[case]["sigma_max_over_sigma0"], color="grey", lw=0.9, ls=style, label=name)
+            econ = rows[~rows["part"].isin(NOT_ECONOMIES)]
+            pts = list(zip(econ["cost_s"], econ[column].clip(lower=floor)))
+            front = sorted((pts[i] for i in pareto(pts)))
+            if front:
+                ax.plot(*zip(*front), "k-", lw=0.8, alpha=0.6, label="Pareto front")
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.grid(alpha=0.3, which="both")
+        axes[0, col].set_title(f"{FIG8[case][2]}", fontsize=9)
+        axes[1, col].set_xlabel("cost of the compression [s] (steps at the reference's ms/step)")
+    axes[0, 0].set_ylabel("relative error of σmax/σ0")
+    axes[1, 0].set_ylabel("largest relative error of any metric")
+    axes[0, 0].legend(fontsize=7)
     fig.tight_layout()
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=120, format="png")
@@ -430,7 +439,7 @@ def report(su, out):
                                                              for name, ratio in preset_dt_ratios(su).items()},
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": sorted(set(frame["version"]))})
-    figure(frame, out / "pareto.png")
+    figure(frame, out / "pareto.png", spread, floor)
     cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "cost_s", "speedup"]
     print(frame[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     return frame

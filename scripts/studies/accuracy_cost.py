@@ -184,7 +184,8 @@ def collect(su):
     add("tau_cos", w / "tau_cos", "τcos [µs]", "tau_cos", tab=su.seed_tablets[1])
     for s in (2, 3):
         add("seeds", w / f"seed{s}", "seed", "seed", tab=su.seed_tablets[s], value=s)
-    add("noise", w / "noise", "Δt [µs]", "dt", tab=su.seed_tablets[1])
+    dt_ref = time_scales(su.seed_tablets[1])["dt"]
+    add("noise", w / "noise", "Δt / Δt_ref − 1", lambda r: f"{r['dt'] / dt_ref - 1:+.0e}", tab=su.seed_tablets[1])
     add("combos", w / "combos", "Δt [µs] / τcos [µs]", lambda r: f"{r['dt']:.4g}/{r['tau_cos']:g}",
         tab=su.seed_tablets[1])
     if (w / "n" / "sweep.csv").exists():

@@ -1,6 +1,11 @@
-"""Named settings of a compression, chosen from the accuracy-cost study (doc/accuracy-cost.md):
-`paper`, Herbst & Luding's own; `fast`, the economies whose errors stay below the scatter between
-independently prepared tablets. A preset gives defaults: any parameter given beside it wins.
+"""Named numerical settings of a compression, chosen from the accuracy-cost study
+(doc/accuracy-cost.md). They change the time step only, never the experiment (τcos, the strain,
+the tablet). `paper`: Herbst & Luding's own. `fast`: Δt = tc/20, 4.8 times fewer steps; σmax/σ0
+within 0.6 % (no healing) and 2.3 % (fast healing) of the paper's settings, well inside the
+scatter between tablets. `explore`: Δt = 0.3 tc, about 30 times fewer steps; σmax/σ0 within
+2 % (no healing) and 10 % (fast healing, about the noise of a single run): for scanning a
+parameter space, whose chosen points are then rerun with `fast`. A preset gives defaults: any
+parameter given beside it wins.
 
     compress("tablet/", "run/", **preset("fast", healing="local"))
     python3 -m healdem compress --tablet DIR --out RUN --preset fast --healing local
@@ -12,7 +17,8 @@ from .compression import CompressionParams
 
 PRESETS = {
     "paper": {},  # the defaults: Δt of the tablet (5e-6 µs for the paper's), τcos = 320 µs
-    "fast": {"dt_tc": 0.05},  # Δt = tc/20: 4.8 times fewer steps
+    "fast": {"dt_tc": 0.05},
+    "explore": {"dt_tc": 0.3},  # half the one-contact stability bound (0.62 tc); the paper-size tablet's own is 0.51 tc
 }
 
 

@@ -338,25 +338,37 @@ def label(value):
     return value if isinstance(value, str) else f"{value:g}"
 
 
-def choices(frame, spread):
-    """For each case and error bound, the fastest economy within it."""
+def yardstick(spread, floor):
+    """Per case and metric, what one run cannot resolve: twice the larger of the scatter over the
+    tablets and the noise floor (standard deviations of three runs each; twice: a 95 % band)."""
+    return {case: {m: 2 * max(spread.get(case, {}).get(m, 0.0), floor.get(case, {}).get(m, 0.0))
+                   for m in METRICS + TABLET_METRICS} for case in set(spread) | set(floor)}
+
+
+def choices(frame, spread, floor):
+    """For each case and error bound, the cheapest economy within it: on the error of σmax/σ0
+    (`sigma_max`) and on the largest error of any metric (`all`); "yardstick": every metric
+    within yardstick()'s band."""
+    band = yardstick(spread, floor)
     out = {}
     for case in CASES:
         rows = frame[(frame["case"] == case) & ~frame["part"].isin(NOT_ECONOMIES)]
-        bounds = {"1%": 0.01, "5%": 0.05, "10%": 0.10}
-        if case in spread:
-            bounds["scatter"] = None
         out[case] = {}
-        for name, b in bounds.items():
-            if b is None:  # every metric's error below that metric's scatter
-                ok = rows[[all(not (r[f"err_{m}"] >= spread[case].get(m, math.inf)) for m in METRICS + TABLET_METRICS)
-                           for _, r in rows.iterrows()]]
-            else:
-                ok = rows[rows["error"] < b]
-            if len(ok):
-                best = ok.sort_values("cost_s").iloc[0]
-                out[case][name] = {"part": best["part"], "value": best["value"], "error": best["error"],
-                                   "speedup": best["speedup"]}
+        for metric, column in (("sigma_max", "err_sigma_max_over_sigma0"), ("all", "error")):
+            for name, b in {"1%": 0.01, "5%": 0.05, "10%": 0.10, "yardstick": None}.items():
+                if b is not None:
+                    ok = rows[rows[column] < b]
+                elif case not in band:
+                    continue
+                elif metric == "sigma_max":
+                    ok = rows[rows[column] < band[case]["sigma_max_over_sigma0"]]
+                else:
+                    ok = rows[[all(not (r[f"err_{m}"] >= band[case][m]) for m in METRICS + TABLET_METRICS)
+                               for _, r in rows.iterrows()]]
+                if len(ok):
+                    best = ok.sort_values("cost_s").iloc[0]
+                    out[case][f"{metric} < {name}"] = {"part": best["part"], "value": best["value"],
+                                                       "error": best[column], "speedup": best["speedup"]}
     return out
 
 
@@ -435,7 +447,7 @@ def report(su, out):
     with atomic_path(out / "accuracy_cost.md") as tmp:
         tmp.write_text(markdown(frame, spread, floor))
     write_json(out / "summary.json", {"scatter": spread, "noise_floor": floor,
-                                      "choices": choices(frame, spread),
+                                      "yardstick": yardstick(spread, floor), "choices": choices(frame, spread, floor),
                                       "studies_core_hours": {name: studies_cost(frame, ratio)
                                                              for name, ratio in preset_dt_ratios(su).items()},
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",

@@ -195,7 +195,7 @@ def test_a_preset_gives_defaults_that_options_given_beside_it_override(small_tab
     assert params["fast"]["dt_tc"] == healdem.presets.PRESETS["fast"]["dt_tc"] and params["mine"]["dt_tc"] == 0.1
     assert params["fast"]["tau_cos"] == params["mine"]["tau_cos"] == 8.0
     assert healdem.presets.preset("fast", dt_tc=0.1) == {**healdem.presets.PRESETS["fast"], "dt_tc": 0.1}
-    with pytest.raises(ValueError, match="preset = 'quick' is invalid: must be one of paper, fast"):
+    with pytest.raises(ValueError, match="preset = 'quick' is invalid: must be one of paper, fast, explore"):
         healdem.presets.preset("quick")
     r = cli("compress", *run, "--out", str(tmp_path / "x"), "--preset", "quick")
     assert r.returncode == 2 and "invalid choice: 'quick'" in r.stderr

@@ -13,7 +13,7 @@ What it trades for speed: the `fast` preset's time step, Δt = tc/20 instead of 
 (doc/accuracy-cost.md). `--preset paper` runs the paper's own Δt (about 5 times longer).
 
     /usr/bin/python3 scripts/self_healing_demo.py [--out out/self_healing] [--tablet DIR]
-                                                  [--preset fast] [--tau-cos 320] [--workers 2]
+                                                  [--preset fast] [--tau-cos 320] [--workers 3]
 """
 import argparse
 import json
@@ -39,7 +39,8 @@ def main(argv=None):
     ap.add_argument("--preset", default="fast", choices=list(presets.PRESETS),
                     help="compression settings, doc/accuracy-cost.md (default: %(default)s)")
     ap.add_argument("--tau-cos", type=float, default=320.0, help="compression period [µs] (default: %(default)s)")
-    ap.add_argument("--workers", type=int, default=2, help="runs side by side (default: %(default)s)")
+    ap.add_argument("--workers", type=int, default=3, help="runs side by side: the three at once, so that they "
+                    "end together on 2 cores (default: %(default)s)")
     args = ap.parse_args(argv)
     out = pathlib.Path(args.out)
     started = time.monotonic()
@@ -89,7 +90,7 @@ def figure(results, path, title):
     ax.set_xlabel("strain ε")
     ax.set_ylabel("axial stress σ/σ0")
     ax.set_title(title, fontsize=9)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")  # the curves rise from the origin: its corner stays empty
     ax.grid(alpha=0.3)
     fig.tight_layout()
     with atomic_path(path) as tmp:

@@ -25,11 +25,12 @@ what was interrupted, so Ctrl-C and a later rerun lose nothing):
   records  no runs: the reference's series read every 2, 5 and 10 records (what the recording
            interval changes; records do not change the dynamics)
 The report is written from whatever is done: OUT/accuracy_cost.csv (one row per run: its
-economy, metrics, errors against the reference and wall clock), OUT/pareto.png (error against
-wall clock, log axes, with the Pareto front) and OUT/summary.json (the scatter, the settings
-that keep every error under 1 %, 5 %, 10 % and under the scatter, the cost of the paper's
-studies). The whole study is about 9 core-hours on the 2-core VM; `--smoke` runs every part at
-toy size in a minute (for the tests).
+economy, metrics, errors against the reference, cost and wall clock), OUT/accuracy_cost.md (the
+same as a markdown table), OUT/pareto.png (error against cost, log axes, with the Pareto
+fronts), OUT/summary.json (the scatter, the noise floor, the yardstick, the cheapest settings
+that keep the errors under 1 %, 5 %, 10 % and within the yardstick, the cost of the paper's
+studies per preset) and OUT/sweeps/ (each part's sweep table). The whole study is about 9
+core-hours on the 2-core VM; `--smoke` runs every part at toy size in a minute (for the tests).
 """
 import argparse
 import json
@@ -453,6 +454,10 @@ def report(su, out):
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": sorted(set(frame["version"]))})
     figure(frame, out / "pareto.png", spread, floor)
+    for table in sorted(su.work.rglob("sweep.csv")):  # each part's own table, for the record
+        name = "_".join(table.parent.relative_to(su.work).parts)
+        with atomic_path(out / "sweeps" / f"{name}.csv") as tmp:
+            tmp.write_bytes(table.read_bytes())
     cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "cost_s", "speedup"]
     print(frame[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     return frame

@@ -407,30 +407,28 @@ def preset_dt_ratios(su):
     return out
 
 
-def markdown(frame, spread, floor):
-    """The table of doc/accuracy-cost.md: per run its speed-up and errors [%]; an error at or
-    above the scatter of its metric is bold, and the last column counts the metrics above the
-    noise floor."""
+def markdown(frame, band):
+    """The table of doc/accuracy-cost.md: per run its speed-up and errors [%]; an error outside
+    its metric's yardstick band is bold, and the last column says whether all are inside."""
     short = {"sigma_max_over_sigma0": "σmax/σ0", "strain_at_peak": "ε_peak", "elastic_slope": "C",
              "xi_max": "ξmax", "healing_events": "events", "volume_fraction": "ν", "coordination": "C_tab",
              "L0": "L0"}
     cols = [m for m in METRICS + TABLET_METRICS if frame[f"err_{m}"].fillna(0).gt(0).any()]
     lines = ["| part | value | case | steps | speed-up | " + " | ".join(f"{short[m]} [%]" for m in cols)
-             + " | above the noise floor |",
+             + " | within the yardstick |",
              "|---|---|---|---|---|" + "---|" * len(cols) + "---|"]
     order = {**{p: i for i, p in enumerate(PARTS)}, **{c: i for i, c in enumerate(CASES)}}
     for _, r in frame.sort_values(["part", "case"], key=lambda c: c.map(order), kind="stable").iterrows():
-        cells = []
+        cells, inside = [], True
         for m in cols:
             e = r[f"err_{m}"]
             text = "" if e != e else f"{100 * e:.2g}"
-            if e == e and e >= spread.get(r["case"], {}).get(m, math.inf):
-                text = f"**{text}**"
-            cells.append(text)
-        above = sum(1 for m in cols if r[f"err_{m}"] == r[f"err_{m}"]
-                    and r[f"err_{m}"] > floor.get(r["case"], {}).get(m, math.inf))
+            outside = e == e and e >= band.get(r["case"], {}).get(m, math.inf)
+            cells.append(f"**{text}**" if outside else text)
+            inside = inside and not outside
+        within = ("yes" if inside else "no") if r["case"] in band else ""
         lines.append(f"| {r['part']} | {label(r['value'])} | {r['case']} | {r['steps']:.3g} | {r['speedup']:.3g} | "
-                     + " | ".join(cells) + f" | {above if r['case'] in floor else ''} |")
+                     + " | ".join(cells) + f" | {within} |")
     return "\n".join(lines) + "\n"
 
 
@@ -446,7 +444,7 @@ def report(su, out):
         frame.to_csv(tmp, index=False, float_format="%.6g")
     spread, floor = scatter(frame), scatter(frame, "noise")
     with atomic_path(out / "accuracy_cost.md") as tmp:
-        tmp.write_text(markdown(frame, spread, floor))
+        tmp.write_text(markdown(frame, yardstick(spread, floor)))
     write_json(out / "summary.json", {"scatter": spread, "noise_floor": floor,
                                       "yardstick": yardstick(spread, floor), "choices": choices(frame, spread, floor),
                                       "studies_core_hours": {name: studies_cost(frame, ratio)

@@ -26,8 +26,7 @@ ROOT = pathlib.Path(__file__).resolve().parents[2]
 
 
 def worker(folder, factor, steps, warmup, tau_cos, dt_tc):
-    sys.path.insert(0, str(ROOT / "build" / "python"))
-    import numpy as np
+    import numpy as np  # healdem as the caller finds it (installed, or PYTHONPATH: a pinned build)
 
     import healdem
     from healdem import compression, tablet

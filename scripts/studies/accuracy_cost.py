@@ -20,6 +20,8 @@ what was interrupted, so Ctrl-C and a later rerun lose nothing):
            Δt = dt_stable/2 with τcos = 80 µs
   n        N = 216, 512, 1000, 1728, 4096, prepared by the sweep with the relaxation stopped when
            quiet (relax_quiet = 1e-22), seed 1
+  n_speed  no runs: the CPU ms/step of part n's tablets, each alone in a fresh process (the cost
+           of another N; run it with nothing else running)
   relax    the N = 1728 tablet of part n branched after its release with relax_quiet = 1e-20 and
            1e-24 (tablet.branch): the quiet threshold's effect
   records  no runs: the reference's series read every 2, 5 and 10 records (what the recording
@@ -35,7 +37,10 @@ core-hours on the 2-core VM; `--smoke` runs every part at toy size in a minute (
 import argparse
 import json
 import math
+import os
 import pathlib
+import statistics
+import subprocess
 import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
@@ -48,7 +53,7 @@ from healdem.io import atomic_path, write_json  # noqa: E402
 CASES = {name: {**FIXED, **FIG8[name][0]} for name in ("none", "fast")}
 METRICS = ["sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events"]
 TABLET_METRICS = ["volume_fraction", "coordination", "L0"]
-PARTS = ["ref", "dt", "tau_cos", "seeds", "noise", "combos", "n", "relax", "records"]
+PARTS = ["ref", "dt", "tau_cos", "seeds", "noise", "combos", "n", "n_speed", "relax", "records"]
 NOT_ECONOMIES = ["ref", "seeds", "noise"]  # the yardsticks
 
 
@@ -133,12 +138,42 @@ def run_parts(su, parts, workers):
     if "n" in parts:
         runs = [{**r, "n": n} for n in su.n for r in su.runs()]
         _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
+    if "n_speed" in parts:
+        measure_n_speed(su, rounds=1 if su.smoke else 3, steps=200 if su.smoke else 3000,
+                        warmup=20 if su.smoke else 300)
     if "relax" in parts:
         base = _n_tablet(su, 1728 if not su.smoke else su.n[-1])
         for q in su.quiets:
             folder = su.work / "relax" / "tablets" / f"relax_quiet={q:g}"
             tablet.prepare(folder, progress=not su.smoke, **tablet.branch(base, folder, relax_quiet=q))
             _sweep(f"relax/q={q:g}", su, su.runs(), workers, tablet=folder)
+
+
+N_SPEED = "n_speed.json"  # part n_speed's measurement, in WORK/n/
+
+
+def measure_n_speed(su, rounds=3, steps=3000, warmup=300):
+    """Part n_speed: the CPU ms/step of each of part n's tablets and of the reference tablet, the
+    fast-healing compression from its start, each in a fresh process (scripts/bench/skin_cost.py's
+    worker at the default skin), interleaved over `rounds`, the median; run with nothing else
+    running. The cost of another N is then the steps at these speeds, not the runs' wall clocks."""
+    tablets = {"reference": su.seed_tablets[1]}
+    for n in su.n:
+        try:
+            tablets[str(n)] = _n_tablet(su, n)
+        except ValueError:
+            continue
+    worker = ROOT / "scripts" / "bench" / "skin_cost.py"
+    env = {**os.environ, "PYTHONPATH": str(pathlib.Path(healdem.__file__).parents[1])}  # this study's engine
+    times = {k: [] for k in tablets}
+    for _ in range(rounds):
+        for k, folder in tablets.items():
+            out = subprocess.run([sys.executable, str(worker), str(folder), "--worker", "0.2", "--steps", str(steps),
+                                  "--warmup", str(warmup)], capture_output=True, text=True, check=True, env=env)
+            times[k].append(json.loads(out.stdout.strip().splitlines()[-1])["ms_per_step"])
+    write_json(su.work / "n" / N_SPEED, {"ms_per_step": {k: statistics.median(v) for k, v in times.items()},
+                                         "rounds_ms": times, "steps": steps, "warmup": warmup,
+                                         "healdem": compression.version()})
 
 
 def _n_tablet(su, n):
@@ -232,15 +267,16 @@ def records_rows(su, frame):
     return pd.DataFrame(rows)
 
 
-def errors(frame):
+def errors(frame, speeds=None):
     """Relative errors [-] of each metric (and of the tablet's) against the reference run of the
     same case, the largest of them (`error`), the cost and the speed-ups.
 
-    The cost [s] is the compression's steps at the reference's measured ms/step (times, for
-    another N, the measured ms/step of that N over the measured ms/step at the reference's N in
-    the same part): the wall clock of a run is also what else the machine did meanwhile, the
-    steps are not. `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's
-    preparation steps over the run's tablet's, at the reference's N."""
+    The cost [s] is the compression's steps at the reference's measured ms/step, times, for
+    another N, that N's ms/step over the reference tablet's: from `speeds` (part n_speed, measured
+    alone) if given, else from the runs' wall clocks against the run at the reference's N in the
+    same part. A run's wall clock also counts what else the machine did meanwhile, its steps do
+    not; `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's preparation
+    steps over the run's tablet's, at the reference's N."""
     import pandas as pd
 
     frame = frame.copy()
@@ -251,7 +287,10 @@ def errors(frame):
     at_ref_n = same_n.groupby(["part", "case"]).apply(lambda g: (g["wall_clock_s"] / g["steps"]).median())
     size = pd.Series(1.0, index=frame.index)
     for i, r in frame[frame["n"] != frame["case"].map(ref["n"])].iterrows():
-        size[i] = ms[i] / at_ref_n.get((r["part"], r["case"]), ms_ref[i])
+        if speeds and str(int(r["n"])) in speeds["ms_per_step"]:
+            size[i] = speeds["ms_per_step"][str(int(r["n"]))] / speeds["ms_per_step"]["reference"]
+        else:
+            size[i] = ms[i] / at_ref_n.get((r["part"], r["case"]), ms_ref[i])
     frame["cost_s"] = frame["steps"] * ms_ref * size
     frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["cost_s"]
     frame["prep_speedup"] = (frame["case"].map(ref["prep_steps"]) / frame["prep_steps"]).where(
@@ -439,7 +478,8 @@ def report(su, out):
     if not len(frame) or not (frame["part"] == "ref").any():
         print("no reference run done yet: nothing to report")
         return None
-    frame = errors(frame)
+    speeds = su.work / "n" / N_SPEED
+    frame = errors(frame, json.loads(speeds.read_text()) if speeds.exists() else None)
     with atomic_path(out / "accuracy_cost.csv") as tmp:
         frame.to_csv(tmp, index=False, float_format="%.6g")
     spread, floor = scatter(frame), scatter(frame, "noise")

@@ -16,7 +16,9 @@ def test_the_accuracy_cost_study_runs_every_part_and_reports_them(tmp_path, monk
     out = tmp_path / "out"
     assert accuracy_cost.main(["--smoke", "--work", str(tmp_path / "work"), "--out", str(out)]) == 0
     table = pd.read_csv(out / "accuracy_cost.csv")
-    assert set(table["part"]) == set(accuracy_cost.PARTS)
+    assert set(table["part"]) == set(accuracy_cost.PARTS) - {"n_speed"}  # a measurement, not runs
+    speeds = json.loads((tmp_path / "work" / "n" / accuracy_cost.N_SPEED).read_text())["ms_per_step"]
+    assert set(speeds) == {"reference", "27", "64"} and all(v > 0 for v in speeds.values())
     assert set(table["case"]) == {"none", "fast"}
     ref = table[table["part"] == "ref"]
     assert len(ref) == 2 and (ref["error"] == 0).all() and (ref["speedup"] == 1).all()

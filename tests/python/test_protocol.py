@@ -201,6 +201,18 @@ def test_a_preset_gives_defaults_that_options_given_beside_it_override(small_tab
     assert r.returncode == 2 and "invalid choice: 'quick'" in r.stderr
 
 
+@pytest.mark.parametrize("name", ["fast", "explore"])
+def test_every_preset_runs_a_healed_compression_within_the_network_s_bound(small_tablet, tmp_path, name):
+    """The presets' Δt (a fraction of tc) against the tablet's own stability bound (Scene.network_bound,
+    checked by every run): a fast-healing compression runs to its strain, not refused, not stopped."""
+    out, _ = small_tablet
+    _, summary = compression.compress(out, tmp_path / name, **healdem.presets.preset(
+        name, healing="local", tau_d=0.004, tau_cos=8.0, strain=0.02), progress=False)
+    s, _ = healdem.tablet.load_tablet(out)
+    assert summary["time_step"] < s.network_bound()["dt_network"]
+    assert summary["healing_events"] > 0 and np.isfinite(summary["sigma_max_over_sigma0"])
+
+
 def cli(*args):
     env = {**os.environ, "PYTHONPATH": PKG}
     return subprocess.run([sys.executable, "-m", "healdem", *args], capture_output=True, text=True, env=env)

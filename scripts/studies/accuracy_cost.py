@@ -9,7 +9,7 @@ independently prepared tablets (seeds 1, 2, 3) as the yardstick (doc/accuracy-co
 Parts (each one sweep, healdem.sweep, in WORK/<part>/; a rerun skips what is done and resumes
 what was interrupted, so Ctrl-C and a later rerun lose nothing):
   ref      the reference: scripts/data/tablet_1728 (seed 1, the paper's protocol), τcos = 320, Δt = 5e-6
-  dt       Δt = tc/50, tc/20 and half the one-contact stability bound (tc and the bound from the
+  dt       Δt = tc/50, tc/20, tc/10 and half the one-contact stability bound (tc and the bound from the
            tablet; a packing's own bound is lower, doc/stability.md)
   tau_cos  τcos = 160, 80, 32, 8 µs
   seeds    the reference settings on the seed 2 and seed 3 tablets: the scatter
@@ -119,7 +119,7 @@ def run_parts(su, parts, workers):
     if "dt" in parts:
         ts = time_scales(ref_tablet)
         # Half the one-contact bound at most: a packing's own bound is lower (doc/stability.md).
-        dts = sorted({round(ts["tc"] / 50, 9), round(ts["tc"] / 20, 9), round(0.5 * ts["dt_stable"], 9)})
+        dts = sorted({round(ts["tc"] / k, 9) for k in (50, 20, 10)} | {round(0.5 * ts["dt_stable"], 9)})
         dts = [d for d in dts if d <= 0.5 * ts["dt_stable"] and d > ts["dt"]]
         _sweep("dt", su, [r for d in dts for r in su.runs(dt=d)], workers, tablet=ref_tablet)
     if "tau_cos" in parts:

@@ -220,9 +220,9 @@ def collect(su):
     add("tau_cos", w / "tau_cos", "τcos [µs]", "tau_cos", tab=su.seed_tablets[1])
     for s in (2, 3):
         add("seeds", w / f"seed{s}", "seed", "seed", tab=su.seed_tablets[s], value=s)
-    dt_ref = time_scales(su.seed_tablets[1])["dt"]
-    add("noise", w / "noise", "Δt / Δt_ref − 1", lambda r: f"{r['dt'] / dt_ref - 1:+.0e}", tab=su.seed_tablets[1])
-    add("combos", w / "combos", "Δt [µs] / τcos [µs]", lambda r: f"{r['dt']:.4g}/{r['tau_cos']:g}",
+    ts = time_scales(su.seed_tablets[1])
+    add("noise", w / "noise", "Δt / Δt_ref − 1", lambda r: f"{r['dt'] / ts['dt'] - 1:+.0e}", tab=su.seed_tablets[1])
+    add("combos", w / "combos", "Δt, τcos [µs]", lambda r: f"tc/{ts['tc'] / r['dt']:.3g}, {r['tau_cos']:g}",
         tab=su.seed_tablets[1])
     if (w / "n" / "sweep.csv").exists():
         for n in su.n:
@@ -241,6 +241,8 @@ def collect(su):
     frame = pd.DataFrame(rows)
     if len(frame):
         frame = pd.concat([frame, records_rows(su, frame)], ignore_index=True)
+        frame["label"] = [f"tc/{ts['tc'] / r['value']:.3g}" if r["part"] == "dt" else label(r["value"])
+                          for _, r in frame.iterrows()]
     return frame
 
 
@@ -272,25 +274,20 @@ def errors(frame, speeds=None):
     same case, the largest of them (`error`), the cost and the speed-ups.
 
     The cost [s] is the compression's steps at the reference's measured ms/step, times, for
-    another N, that N's ms/step over the reference tablet's: from `speeds` (part n_speed, measured
-    alone) if given, else from the runs' wall clocks against the run at the reference's N in the
-    same part. A run's wall clock also counts what else the machine did meanwhile, its steps do
-    not; `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's preparation
+    another N, that N's ms/step over the reference tablet's from `speeds` (part n_speed, measured
+    alone; without it another N's cost is unknown, NaN). A run's wall clock also counts what else
+    the machine did meanwhile, its steps do not; `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's preparation
     steps over the run's tablet's, at the reference's N."""
     import pandas as pd
 
     frame = frame.copy()
     ref = frame[frame["part"] == "ref"].set_index("case")
-    ms = frame["wall_clock_s"] / frame["steps"]
     ms_ref = frame["case"].map(ref["wall_clock_s"] / ref["steps"])
-    same_n = frame[frame["n"] == frame["case"].map(ref["n"])]
-    at_ref_n = same_n.groupby(["part", "case"]).apply(lambda g: (g["wall_clock_s"] / g["steps"]).median())
     size = pd.Series(1.0, index=frame.index)
+    known = speeds["ms_per_step"] if speeds else {}
     for i, r in frame[frame["n"] != frame["case"].map(ref["n"])].iterrows():
-        if speeds and str(int(r["n"])) in speeds["ms_per_step"]:
-            size[i] = speeds["ms_per_step"][str(int(r["n"]))] / speeds["ms_per_step"]["reference"]
-        else:
-            size[i] = ms[i] / at_ref_n.get((r["part"], r["case"]), ms_ref[i])
+        n = str(int(r["n"]))
+        size[i] = known[n] / known["reference"] if n in known else float("nan")
     frame["cost_s"] = frame["steps"] * ms_ref * size
     frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["cost_s"]
     frame["prep_speedup"] = (frame["case"].map(ref["prep_steps"]) / frame["prep_steps"]).where(
@@ -347,7 +344,7 @@ def figure(frame, out, spread, noise):
             for part, g in rows.groupby("part"):
                 ax.scatter(g["cost_s"], g[column].clip(lower=floor), marker=markers.get(part, "."), label=part)
                 for _, r in g.iterrows():
-                    ax.annotate(label(r["value"]), (r["cost_s"], max(r[column], floor)), fontsize=6,
+                    ax.annotate(r["label"], (r["cost_s"], max(r[column], floor)), fontsize=6,
                                 xytext=(3, 3), textcoords="offset points")
             for t in ref["wall_clock_s"]:
                 ax.axvline(t, color="k", lw=0.8, ls=":", label="reference")
@@ -466,7 +463,7 @@ def markdown(frame, band):
             cells.append(f"**{text}**" if outside else text)
             inside = inside and not outside
         within = ("yes" if inside else "no") if r["case"] in band else ""
-        lines.append(f"| {r['part']} | {label(r['value'])} | {r['case']} | {r['steps']:.3g} | {r['speedup']:.3g} | "
+        lines.append(f"| {r['part']} | {r['label']} | {r['case']} | {r['steps']:.3g} | {r['speedup']:.3g} | "
                      + " | ".join(cells) + f" | {within} |")
     return "\n".join(lines) + "\n"
 

@@ -151,7 +151,7 @@ def test_a_results_folder_written_before_a_parameter_was_added_is_still_the_same
     assert plain.folder.name.endswith(healdem.sweep._hash({"tablet_folder": str(out.resolve()), **older}))
 
 
-def test_dt_tc_sets_the_step_from_the_contact_duration_of_the_stiffest_pair(small_tablet, tmp_path):
+def test_dt_tc_sets_the_step_from_the_contact_duration_of_the_lightest_pair(small_tablet, tmp_path):
     """Δt = dt_tc · tc, tc = π √(m12/k2): half the period of the two lightest spheres on the
     unloading branch k2 (Luding 2008 eq. 4 without the dashpot), from the tablet's radii here."""
     out, _ = small_tablet

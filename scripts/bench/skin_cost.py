@@ -32,8 +32,8 @@ def worker(folder, factor, steps, warmup, tau_cos, dt_tc):
     from healdem import compression, tablet
 
     s, params = tablet.load_tablet(folder)
-    compression.setup(s, compression.CompressionParams(healing="local", tau_d=0.004, tau_cos=tau_cos, dt_tc=dt_tc),
-                      params)
+    kw = dict(healing="local", tau_d=0.004, tau_cos=tau_cos, **({"dt_tc": dt_tc} if dt_tc else {}))  # a pinned
+    compression.setup(s, compression.CompressionParams(**kw), params)  # build may predate dt_tc
     collider = next(e for e in s.engines if isinstance(e, healdem.Collider))
     collider.skin = factor * params["radius_mean"]
     s.log = None

@@ -139,8 +139,7 @@ def run_parts(su, parts, workers):
         runs = [{**r, "n": n} for n in su.n for r in su.runs()]
         _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
     if "n_speed" in parts:
-        measure_n_speed(su, rounds=1 if su.smoke else 3, steps=200 if su.smoke else 3000,
-                        warmup=20 if su.smoke else 300)
+        measure_n_speed(su, **(dict(rounds=1, steps=200, warmup=20) if su.smoke else {}))
     if "relax" in parts:
         base = _n_tablet(su, 1728 if not su.smoke else su.n[-1])
         for q in su.quiets:
@@ -152,7 +151,7 @@ def run_parts(su, parts, workers):
 N_SPEED = "n_speed.json"  # part n_speed's measurement, in WORK/n/
 
 
-def measure_n_speed(su, rounds=3, steps=3000, warmup=300):
+def measure_n_speed(su, rounds=3, steps=20000, warmup=1000):
     """Part n_speed: the CPU ms/step of each of part n's tablets and of the reference tablet, the
     fast-healing compression from its start, each in a fresh process (scripts/bench/skin_cost.py's
     worker at the default skin), interleaved over `rounds`, the median; run with nothing else

@@ -296,6 +296,7 @@ def errors(frame, speeds=None):
         frame[f"err_{m}"] = ((frame[m] - base) / base).abs()
     frame.loc[frame["case"] == "none", "err_healing_events"] = float("nan")  # no healing: 0 / 0
     frame.loc[frame["case"] == "none", "err_xi_max"] = float("nan")
+    frame.loc[frame["n"] != frame["case"].map(ref["n"]), "err_L0"] = float("nan")  # another N: another size
     frame["error"] = frame[[f"err_{m}" for m in METRICS + TABLET_METRICS]].max(axis=1, skipna=True)
     return frame
 
@@ -488,6 +489,9 @@ def report(su, out):
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": sorted(set(frame["version"]))})
     figure(frame, out / "pareto.png", spread, floor)
+    if (su.work / "n" / N_SPEED).exists():
+        with atomic_path(out / N_SPEED) as tmp:
+            tmp.write_bytes((su.work / "n" / N_SPEED).read_bytes())
     for table in sorted(su.work.rglob("sweep.csv")):  # each part's own table, for the record
         name = "_".join(table.parent.relative_to(su.work).parts)
         with atomic_path(out / "sweeps" / f"{name}.csv") as tmp:

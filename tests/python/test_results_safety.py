@@ -108,6 +108,7 @@ def test_ctrl_c_keeps_the_run_up_to_where_it_stopped(tablets, tmp_path):
     assert len(kept) == 40 and "interrupted at strain" in progress["log"][-1]
     # the wall clock of those 40 records is kept too (it was lost: 0 s without a periodic checkpoint)
     assert 0 < progress["wall_clock_s"] <= elapsed
+    assert progress["steps_done"] == kept["step"].iloc[-1] - progress["ref"]["step0"]  # a sweep's time left
     resumed, summary = compression.compress(tablets[0], tmp_path / "run", **{**FAST, "strain": 0.03})
     assert summary["wall_clock_s"] > progress["wall_clock_s"]
     whole, _ = compression.compress(tablets[0], tmp_path / "whole", **{**FAST, "strain": 0.03})

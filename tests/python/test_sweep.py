@@ -213,3 +213,13 @@ def test_the_sweep_command_takes_a_preset_below_its_own_values(tmp_path):
     assert main(["sweep", "--out", str(tmp_path / "b"), "--grid", "dt_tc=0.1", *common]) == 0
     a, b = healdem.load_sweep(tmp_path / "a"), healdem.load_sweep(tmp_path / "b")
     assert (a["dt_tc"] == healdem.presets.PRESETS["fast"]["dt_tc"]).all() and list(b["dt_tc"]) == [0.1]
+
+
+def test_the_time_left_counts_from_a_run_s_last_checkpoint(tmp_path):
+    from types import SimpleNamespace
+
+    run = SimpleNamespace(result=tmp_path / "r" / "result")
+    assert sweep._steps_done(run) == 0.0  # not started: every step is left
+    (tmp_path / "r" / "result.partial").mkdir(parents=True)
+    (tmp_path / "r" / "result.partial" / "progress.json").write_text('{"steps_done": 1234}')
+    assert sweep._steps_done(run) == 1234.0

@@ -71,6 +71,11 @@ class CompressionParams:
         need(self, 0 < self.fit_fraction <= 1, "fit_fraction", "0 < fit_fraction <= 1")
 
 
+def run_dt(p: CompressionParams, tablet_dt: float, tc: float) -> float:
+    """The Δt [µs] a compression runs at: `dt`, else `dt_tc` × tc, else the tablet's."""
+    return p.dt or p.dt_tc * tc or tablet_dt
+
+
 def _healing(s):
     return next((e for e in s.engines if isinstance(e, hd.HealingEngine)), None)
 
@@ -95,10 +100,7 @@ def setup(s: hd.Scene, p: CompressionParams, tablet: dict) -> dict:
     if p.energy:
         k = next(i for i, e in enumerate(s.engines) if isinstance(e, hd.NewtonIntegrator))
         s.engines.insert(k + 1, hd.EnergyTracker())
-    if p.dt:
-        s.dt = p.dt
-    elif p.dt_tc:
-        s.dt = p.dt_tc * s.time_step()["tc"]
+    s.dt = run_dt(p, s.dt, s.time_step()["tc"] if p.dt_tc else 0.0)
     return ref
 
 

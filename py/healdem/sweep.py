@@ -483,7 +483,7 @@ def _expected_steps(r: Run) -> float:
             return 0.0
         _TABLETS[r.tablet] = (s.wall("x+").position - s.wall("x-").position, s.dt, s.time_step()["tc"])
     length, dt, tc = _TABLETS[r.tablet]
-    dt = p.dt or p.dt_tc * tc or dt
+    dt = compression.run_dt(p, dt, tc)
     x = min(2.0, p.strain * length / p.a_cos)  # ε = (a_cos/L0)(1 − cos(2π t/τcos))
     return p.tau_cos / (2 * math.pi) * math.acos(1 - x) / dt
 

@@ -439,7 +439,7 @@ def preset_dt_ratios(su):
     out = {}
     for name in presets.PRESETS:
         p = compression.CompressionParams(**presets.preset(name))
-        out[name] = (p.dt or p.dt_tc * ts["tc"] or ts["dt"]) / ts["dt"]
+        out[name] = compression.run_dt(p, ts["dt"], ts["tc"]) / ts["dt"]
     return out
 
 

@@ -35,6 +35,7 @@ studies per preset) and OUT/sweeps/ (each part's sweep table). The whole study i
 core-hours on the 2-core VM; `--smoke` runs every part at toy size in a minute (for the tests).
 """
 import argparse
+import functools
 import json
 import math
 import os
@@ -88,6 +89,7 @@ class Setup:
         return [{**CASES[c], **self.compression, **change} for c in CASES]
 
 
+@functools.lru_cache(maxsize=None)  # a tablet loaded once, however many parts and the report ask
 def time_scales(folder):
     """tc, the stability bound and the tablet's dt [µs] for the fast-healing compression (its
     stiffest reachable branch includes the healed adhesion)."""

@@ -4,7 +4,7 @@ no-healing and fast-healing compressions of the paper-size tablet, with the scat
 independently prepared tablets (seeds 1, 2, 3) as the yardstick (doc/accuracy-cost.md).
 
     /usr/bin/python3 scripts/studies/accuracy_cost.py [--work DIR] [--out doc/results/accuracy_cost]
-        [--parts ref,dt,tau_cos,seeds,noise,combos,n,relax] [--workers 2] [--report-only]
+        [--parts ref,dt,tau_cos,seeds,noise,combos,n,relax] [--n 4096] [--workers 2] [--report-only]
 
 Parts (each one sweep, healdem.sweep, in WORK/<part>/; a rerun skips what is done and resumes
 what was interrupted, so Ctrl-C and a later rerun lose nothing):
@@ -22,13 +22,15 @@ what was interrupted, so Ctrl-C and a later rerun lose nothing):
            quiet (relax_quiet = 1e-22), seed 1
   n_speed  no runs: the CPU ms/step of part n's tablets, each alone in a fresh process (the cost
            of another N; run it with nothing else running)
-  relax    the N = 1728 tablet of part n branched after its release with relax_quiet = 1e-20 and
-           1e-24 (tablet.branch): the quiet threshold's effect
+  relax    the N = 1728 tablet of part n (prepared in WORK/relax/ where part n has not) branched after
+           its release with relax_quiet = 1e-20 and 1e-24 (tablet.branch): the quiet threshold's effect
   records  no runs: the reference's series read every 2, 5 and 10 records (what the recording
            interval changes; records do not change the dynamics)
-The report is written from whatever is done: OUT/accuracy_cost.csv (one row per run: its
-economy, metrics, errors against the reference, cost and wall clock), OUT/accuracy_cost.md (the
-same as a markdown table), OUT/pareto.png (error against cost, log axes, with the Pareto
+The report is written from whatever is done, in WORK and in OUT: the runs that landed in OUT's
+table before are kept where WORK lacks them (a lost or new work folder loses nothing committed),
+so a study can go on in a fresh WORK with only what is missing (--n for part n's sizes). It is
+OUT/accuracy_cost.csv (one row per run: its economy, metrics, errors against the reference, cost
+and wall clock), OUT/accuracy_cost.md (the same as a markdown table), OUT/pareto.png (error against cost, log axes, with the Pareto
 fronts), OUT/summary.json (the scatter, the noise floor, the yardstick, the cheapest settings
 that keep the errors under 1 %, 5 %, 10 % and within the yardstick, the cost of the paper's
 studies per preset) and OUT/sweeps/ (each part's sweep table). The whole study is about 9
@@ -61,7 +63,7 @@ NOT_ECONOMIES = ["ref", "seeds", "noise"]  # the yardsticks
 class Setup:
     """The study's sizes: the paper's, or toy ones (--smoke)."""
 
-    def __init__(self, smoke, work):
+    def __init__(self, smoke, work, n=None):
         self.smoke = smoke
         self.work = pathlib.Path(work)
         if smoke:
@@ -72,7 +74,7 @@ class Setup:
                 tablet.prepare(folder, progress=False, **self.prepare, seed=s)
             self.compression = dict(tau_cos=8.0, strain=0.01)
             self.tau_cos = [4.0]
-            self.n = [27, 64]
+            self.n, self.relax_n = [27, 64], 64
             self.quiet, self.quiets = 1e-20, [1e-18]
             self.combos = [(20, 2.0)]
         else:
@@ -81,9 +83,11 @@ class Setup:
                                  3: ROOT / "scripts/data/tablet_1728_seed3"}
             self.compression = {}
             self.tau_cos = [160.0, 80.0, 32.0, 8.0]
-            self.n = [216, 512, 1000, 1728, 4096]
+            self.n, self.relax_n = [216, 512, 1000, 1728, 4096], 1728
             self.quiet, self.quiets = 1e-22, [1e-20, 1e-24]
             self.combos = [(20, 160.0), (20, 80.0), (20, 32.0), ("stable/2", 80.0)]  # (Δt as tc/k or dt_stable/2, τcos)
+        if n is not None:  # part n for these N only (the others landed before, or are not wanted)
+            self.n = n
 
     def runs(self, **change):
         return [{**CASES[c], **self.compression, **change} for c in CASES]
@@ -143,7 +147,7 @@ def run_parts(su, parts, workers):
     if "n_speed" in parts:
         measure_n_speed(su, **(dict(rounds=1, steps=200, warmup=20) if su.smoke else {}))
     if "relax" in parts:
-        base = _n_tablet(su, 1728 if not su.smoke else su.n[-1])
+        base = _relax_base(su)
         for q in su.quiets:
             folder = su.work / "relax" / "tablets" / f"relax_quiet={q:g}"
             tablet.prepare(folder, progress=not su.smoke, **tablet.branch(base, folder, relax_quiet=q))
@@ -175,6 +179,39 @@ def measure_n_speed(su, rounds=3, steps=20000, warmup=1000):
     write_json(su.work / "n" / N_SPEED, {"ms_per_step": {k: statistics.median(v) for k, v in times.items()},
                                          "rounds_ms": times, "steps": steps, "warmup": warmup,
                                          "healdem": compression.version()})
+
+
+def speed_measurements(*paths):
+    """Part n_speed's measurements in the files that exist: a work folder's (one measurement) or
+    a report's (OUT/n_speed.json: every measurement it merged), in order, each once."""
+    out = []
+    for path in paths:
+        if pathlib.Path(path).exists():
+            record = json.loads(pathlib.Path(path).read_text())
+            out += [m for m in record.get("measurements", [record]) if m not in out]
+    return out
+
+
+def relative_speeds(measurements):
+    """Per N (a string), its ms/step over the reference tablet's measured in the same run (so
+    measurements of other days combine); a later measurement of an N wins."""
+    rel = {}
+    for m in measurements:
+        ms = m["ms_per_step"]
+        rel.update({n: v / ms["reference"] for n, v in ms.items() if n != "reference"})
+    return rel
+
+
+def _relax_base(su):
+    """Part relax's source tablet: part n's N = 1728 one, or, where part n has not prepared it in
+    this work folder (its runs landed from another), the same preparation in WORK/relax/tablets/."""
+    n = su.relax_n
+    try:
+        return _n_tablet(su, n)
+    except ValueError:
+        folder = su.work / "relax" / "tablets" / f"n={n}_relax_quiet={su.quiet:g}"
+        tablet.prepare(folder, progress=not su.smoke, **{**su.prepare, "n": n, "seed": 1, "relax_quiet": su.quiet})
+        return folder
 
 
 def _n_tablet(su, n):
@@ -247,6 +284,41 @@ def collect(su):
     return frame
 
 
+# What collect() gives per run; everything else the report derives from these.
+RAW = ["part", "economy", "value", "case", *METRICS, "n", *TABLET_METRICS, "prep_wall_clock_s", "prep_steps", "steps",
+       "wall_clock_s", "version", "label"]
+
+
+def with_landed(frame, landed):
+    """`frame` and the runs of the report `landed` (OUT/accuracy_cost.csv, committed) that it
+    lacks: a work folder lost or started afresh (another machine, another session) loses no run
+    that landed. A run is its (part, case, label); one in `frame` wins over its landed row."""
+    import pandas as pd
+
+    if not pathlib.Path(landed).exists():
+        return frame
+    old = pd.read_csv(landed, dtype={"value": str, "label": str})[RAW]
+    old["value"] = [_number(v) for v in old["value"]]
+    if not len(frame):
+        return old
+    key = lambda t: list(zip(t["part"], t["case"], t["label"].astype(str)))  # noqa: E731
+    new = set(key(frame))
+    both = pd.concat([frame, old[[k not in new for k in key(old)]]], ignore_index=True)
+    order = {**{p: i for i, p in enumerate(PARTS)}, **{c: i for i, c in enumerate(CASES)}}
+    return both.sort_values(["part", "case"], key=lambda c: c.map(order), kind="stable", ignore_index=True)
+
+
+def _number(text):
+    """A landed value as it was: an int, a float or a label (the table wrote each as str() does)."""
+    for kind in (int, float):
+        try:
+            if str(kind(text)) == text:
+                return kind(text)
+        except ValueError:
+            pass
+    return text
+
+
 def records_rows(su, frame):
     """The reference's series read every k-th record: the summary a coarser recording gives."""
     import pandas as pd
@@ -275,8 +347,8 @@ def errors(frame, speeds=None):
     same case, the largest of them (`error`), the cost and the speed-ups.
 
     The cost [s] is the compression's steps at the reference's measured ms/step, times, for
-    another N, that N's ms/step over the reference tablet's from `speeds` (part n_speed, measured
-    alone; without it another N's cost is unknown, NaN). A run's wall clock also counts what else
+    another N, that N's ms/step over the reference tablet's from `speeds` (relative_speeds() of
+    part n_speed, measured alone; without it another N's cost is unknown, NaN). A run's wall clock also counts what else
     the machine did meanwhile, its steps do not; `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's preparation
     steps over the run's tablet's, at the reference's N."""
     import pandas as pd
@@ -285,10 +357,9 @@ def errors(frame, speeds=None):
     ref = frame[frame["part"] == "ref"].set_index("case")
     ms_ref = frame["case"].map(ref["wall_clock_s"] / ref["steps"])
     size = pd.Series(1.0, index=frame.index)
-    known = speeds["ms_per_step"] if speeds else {}
+    known = speeds or {}
     for i, r in frame[frame["n"] != frame["case"].map(ref["n"])].iterrows():
-        n = str(int(r["n"]))
-        size[i] = known[n] / known["reference"] if n in known else float("nan")
+        size[i] = known.get(str(int(r["n"])), float("nan"))
     frame["cost_s"] = frame["steps"] * ms_ref * size
     frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["cost_s"]
     frame["prep_speedup"] = (frame["case"].map(ref["prep_steps"]) / frame["prep_steps"]).where(
@@ -471,16 +542,18 @@ def markdown(frame, band):
 
 
 def report(su, out):
-    frame = collect(su)
+    """Write the report in `out` from the runs in the work folder and those that landed there
+    before (with_landed)."""
     out = pathlib.Path(out)
+    frame = with_landed(collect(su), out / "accuracy_cost.csv")
     out.mkdir(parents=True, exist_ok=True)
     if not len(frame) or not (frame["part"] == "ref").any():
         print("no reference run done yet: nothing to report")
         return None
-    speeds = su.work / "n" / N_SPEED
-    frame = errors(frame, json.loads(speeds.read_text()) if speeds.exists() else None)
+    speeds = speed_measurements(out / N_SPEED, su.work / "n" / N_SPEED)
+    frame = errors(frame, relative_speeds(speeds))
     with atomic_path(out / "accuracy_cost.csv") as tmp:
-        frame.to_csv(tmp, index=False, float_format="%.6g")
+        frame.to_csv(tmp, index=False)  # full precision: the landed rows are the study's record (with_landed)
     spread, floor = scatter(frame), scatter(frame, "noise")
     with atomic_path(out / "accuracy_cost.md") as tmp:
         tmp.write_text(markdown(frame, yardstick(spread, floor)))
@@ -491,16 +564,27 @@ def report(su, out):
                                       "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
                                       "healdem": sorted(set(frame["version"]))})
     figure(frame, out / "pareto.png", spread, floor)
-    if (su.work / "n" / N_SPEED).exists():
-        with atomic_path(out / N_SPEED) as tmp:
-            tmp.write_bytes((su.work / "n" / N_SPEED).read_bytes())
+    if speeds:
+        write_json(out / N_SPEED, {"relative": relative_speeds(speeds), "measurements": speeds})
     for table in sorted(su.work.rglob("sweep.csv")):  # each part's own table, for the record
         name = "_".join(table.parent.relative_to(su.work).parts)
-        with atomic_path(out / "sweeps" / f"{name}.csv") as tmp:
-            tmp.write_bytes(table.read_bytes())
+        landed_table(table, out / "sweeps" / f"{name}.csv")
     cols = ["part", "value", "case", "sigma_max_over_sigma0", "error", "wall_clock_s", "cost_s", "speedup"]
     print(frame[cols].to_string(index=False, float_format=lambda x: f"{x:.4g}"))
     return frame
+
+
+def landed_table(table, landed):
+    """Copy a part's sweep table onto its landed copy, keeping the landed rows of runs the new
+    table lacks (by folder: the same run has the same folder)."""
+    import pandas as pd
+
+    new = pd.read_csv(table, dtype=str, keep_default_na=False)
+    if landed.exists():
+        old = pd.read_csv(landed, dtype=str, keep_default_na=False)
+        new = pd.concat([old[~old["folder"].isin(new["folder"])], new], ignore_index=True)
+    with atomic_path(landed) as tmp:
+        new.to_csv(tmp, index=False)
 
 
 def main(argv=None):
@@ -512,6 +596,7 @@ def main(argv=None):
     ap.add_argument("--parts", default=",".join(p for p in PARTS if p != "records"),
                     help=f"comma-separated, of {PARTS} (records needs no runs: it is always reported)")
     ap.add_argument("--workers", type=int, default=2, help="runs side by side")
+    ap.add_argument("--n", help="part n (and n_speed) for these N only, comma-separated (default: the study's)")
     ap.add_argument("--report-only", action="store_true", help="run nothing: report what is done")
     ap.add_argument("--smoke", action="store_true", help="every part at toy size (tests)")
     a = ap.parse_args(argv)
@@ -519,7 +604,11 @@ def main(argv=None):
     bad = sorted(set(parts) - set(PARTS))
     if bad:
         ap.error(f"--parts {bad} unknown: valid parts are {PARTS}")
-    su = Setup(a.smoke, a.work)
+    try:
+        n = [int(v) for v in a.n.split(",")] if a.n else None
+    except ValueError:
+        ap.error(f"--n {a.n!r}: give whole numbers of particles, comma-separated, such as 1728,4096")
+    su = Setup(a.smoke, a.work, n)
     try:
         if not a.report_only:
             run_parts(su, parts, a.workers)

@@ -2,6 +2,7 @@
 the sweep machinery, the report tables every run against the reference and draws the plot."""
 import json
 import pathlib
+import shutil
 import sys
 
 import pandas as pd
@@ -32,4 +33,17 @@ def test_the_accuracy_cost_study_runs_every_part_and_reports_them(tmp_path, monk
     summary = json.loads((out / "summary.json").read_text())
     assert set(summary["scatter"]) == set(summary["noise_floor"]) == {"none", "fast"}
     assert (out / "pareto.png").stat().st_size > 10_000
+    # A fresh work folder (another machine, a lost one) loses no run that landed in OUT: reporting
+    # it gives the same table, and part n for one N adds that N's runs to the landed ones.
+    key = ["part", "case", "label"]
+    landed = table.sort_values(key, ignore_index=True)
+    assert accuracy_cost.main(["--smoke", "--report-only", "--work", str(tmp_path / "fresh"), "--out", str(out)]) == 0
+    pd.testing.assert_frame_equal(pd.read_csv(out / "accuracy_cost.csv").sort_values(key, ignore_index=True), landed)
+    shutil.rmtree(tmp_path / "work" / "n")
+    assert accuracy_cost.main(["--smoke", "--parts", "n", "--n", "64", "--work", str(tmp_path / "work"),
+                               "--out", str(out)]) == 0
+    again = pd.read_csv(out / "accuracy_cost.csv").sort_values(key, ignore_index=True)
+    clocks = ["wall_clock_s", "prep_wall_clock_s"]  # all but the wall clocks: deterministic
+    pd.testing.assert_frame_equal(again.drop(columns=clocks), landed.drop(columns=clocks))
+    assert set(pd.read_csv(out / "sweeps" / "n.csv")["n"]) == {27, 64}
     del sys.modules["accuracy_cost"]

@@ -1,6 +1,7 @@
 """The command line: the same functions as the Python API.
 
-    /usr/bin/python3 -m healdem prepare --out DIR [--n 1728] [--seed 1] [--threads T] [--<parameter> ...]
+    /usr/bin/python3 -m healdem prepare --out DIR [--n 1728] [--seed 1] [--preset paper|quiet] [--threads T]
+                                        [--<parameter> ...]
     /usr/bin/python3 -m healdem compress --tablet DIR --out RUN [--tau-cos 320] [--strain 0.05]
                                          [--healing none|local|preemptive] [--alpha 0.9] [--tau-d 0.004]
                                          [--k-sh 5] [--dt ...] [--energy] [--threads T] [--vtk EVERY]
@@ -20,7 +21,7 @@ import sys
 import time
 
 from .compression import CompressionParams, compress
-from .presets import PRESETS
+from .presets import PRESETS, TABLET_PRESETS
 from .tablet import TabletParams, prepare
 
 
@@ -41,10 +42,10 @@ def _number(x) -> str:
     return "none (see log.txt)" if x is None else f"{x:.4g}"
 
 
-def _add_preset(parser):
-    parser.add_argument("--preset", choices=list(PRESETS), default="paper",
-                        help="named compression settings (doc/accuracy-cost.md); options given beside it win: "
-                             + "; ".join(f"{k}: {v or 'the defaults'}" for k, v in PRESETS.items()) + " (default: paper)")
+def _add_preset(parser, presets=PRESETS, what="compression"):
+    parser.add_argument("--preset", choices=list(presets), default="paper",
+                        help=f"named {what} settings (doc/accuracy-cost.md); options given beside it win: "
+                             + "; ".join(f"{k}: {v or 'the defaults'}" for k, v in presets.items()) + " (default: paper)")
 
 
 def _add_run_options(parser):
@@ -63,6 +64,7 @@ def main(argv=None) -> int:
                                      "Rerunning the same command resumes.")
     pre.add_argument("--out", required=True, metavar="DIR", help="the tablet folder")
     _add_run_options(pre)
+    _add_preset(pre, TABLET_PRESETS, "preparation")
     _add_params(pre, TabletParams)
     com = sub.add_parser("compress", help="compress a tablet (unconfined, uni-axial), with or without healing",
                          description="Compress the tablet of DIR into the results folder RUN (params.json, "
@@ -99,11 +101,12 @@ def main(argv=None) -> int:
     swp.add_argument("--checkpoint-s", type=float, default=300, metavar="S",
                      help="wall-clock seconds between each run's checkpoints (default: 300)")
     args = vars(parser.parse_args(argv))
-    if args["command"] == "compress" and args["preset"] != "paper":
-        com.set_defaults(**PRESETS[args["preset"]])  # the preset's values, below the options given
+    chosen = {"compress": (com, PRESETS), "prepare": (pre, TABLET_PRESETS)}.get(args["command"])
+    if chosen and args["preset"] != "paper":
+        chosen[0].set_defaults(**chosen[1][args["preset"]])  # the preset's values, below the options given
         args = vars(parser.parse_args(argv))
     command = args.pop("command")
-    if command == "compress":
+    if chosen:
         args.pop("preset")
     if command == "sweep":
         return _sweep(args)

@@ -1,5 +1,7 @@
-"""Named numerical settings of a compression, chosen from the accuracy-cost study
-(doc/accuracy-cost.md). They change the time step only, never the experiment (τcos, the strain,
+"""Named numerical settings of a compression and of a tablet's preparation, chosen from the
+accuracy-cost study (doc/accuracy-cost.md).
+
+Compressions (`preset`, `PRESETS`). They change the time step only, never the experiment (τcos, the strain,
 the tablet). `paper`: Herbst & Luding's own. `fast`: Δt = tc/20, 4.8 times fewer steps; σmax/σ0
 within 0.6 % (no healing) and 2.3 % (fast healing) of the paper's settings, well inside the
 scatter between tablets. `explore`: Δt = 0.3 tc, about 30 times fewer steps; σmax/σ0 within
@@ -10,10 +12,22 @@ parameter given beside it wins.
     compress("tablet/", "run/", **preset("fast", healing="local"))
     python3 -m healdem compress --tablet DIR --out RUN --preset fast --healing local
     python3 -m healdem sweep ... --preset fast
+
+Preparations (`tablet_preset`, `TABLET_PRESETS`). `paper`: the paper's fixed relaxation,
+187.5 + 50 + 50 µs. `quiet`: each relaxation step ends once the kinetic energy per particle is
+below 1e-22 (relax_quiet): the paper-size tablet prepares in a tenth of the steps; its ν is
+0.57 % lower than the paper protocol's (systematic, nine times the scatter between tablets), its
+σmax/σ0 within 1.2 % (no healing) and 3.2 % (fast healing) of the paper protocol's tablet,
+inside the scatter.
+
+    prepare("tablet/", **tablet_preset("quiet", n=1728, seed=2))
+    python3 -m healdem prepare --out DIR --preset quiet --seed 2
+    python3 -m healdem sweep ... --prepare relax_quiet=1e-22
 """
 from __future__ import annotations
 
 from .compression import CompressionParams
+from .tablet import TabletParams
 
 PRESETS = {
     "paper": {},  # the defaults: Δt of the tablet (5e-6 µs for the paper's), τcos = 320 µs
@@ -28,4 +42,19 @@ def preset(name: str, **params) -> dict:
         raise ValueError(f"preset = {name!r} is invalid: must be one of {', '.join(PRESETS)}")
     out = {**PRESETS[name], **params}
     CompressionParams(**out)
+    return out
+
+
+TABLET_PRESETS = {
+    "paper": {},  # the defaults: the paper's protocol
+    "quiet": {"relax_quiet": 1e-22},
+}
+
+
+def tablet_preset(name: str, **params) -> dict:
+    """The preparation parameters of preset `name`, with `params` on top (checked)."""
+    if name not in TABLET_PRESETS:
+        raise ValueError(f"preset = {name!r} is invalid: must be one of {', '.join(TABLET_PRESETS)}")
+    out = {**TABLET_PRESETS[name], **params}
+    TabletParams(**out)
     return out

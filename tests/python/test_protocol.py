@@ -201,6 +201,24 @@ def test_a_preset_gives_defaults_that_options_given_beside_it_override(small_tab
     assert r.returncode == 2 and "invalid choice: 'quick'" in r.stderr
 
 
+def test_a_preparation_preset_relaxes_until_quiet_and_an_option_beside_it_wins(tmp_path):
+    import pandas as pd
+
+    short = [f"--{k.replace('_', '-')}={v}" for k, v in SHORT.items()]
+    assert cli("prepare", "--out", str(tmp_path / "q"), "--preset", "quiet", *short).returncode == 0
+    params = json.loads((tmp_path / "q" / "params.json").read_text())["params"]
+    assert params["relax_quiet"] == healdem.presets.TABLET_PRESETS["quiet"]["relax_quiet"] > 0
+    stages = pd.read_csv(tmp_path / "q" / "stages.csv")
+    assert "quiet" in set(stages["ended_by"].iloc[3:])  # a relaxation step ended early
+    assert healdem.presets.tablet_preset("quiet", relax_quiet=1e-20, n=27) == {"relax_quiet": 1e-20, "n": 27}
+    with pytest.raises(ValueError, match="preset = 'fast' is invalid: must be one of paper, quiet"):
+        healdem.presets.tablet_preset("fast")
+    with pytest.raises(ValueError, match="relax_quiet"):
+        healdem.presets.tablet_preset("quiet", relax_quiet=-1.0)
+    r = cli("prepare", "--out", str(tmp_path / "x"), "--preset", "quiet", "--relax-quiet", "-1", *short)
+    assert r.returncode == 2 and "relax_quiet" in r.stderr  # the option given beside the preset wins
+
+
 @pytest.mark.parametrize("name", ["fast", "explore"])
 def test_every_preset_runs_a_healed_compression_within_the_network_s_bound(small_tablet, tmp_path, name):
     """The presets' Δt (a fraction of tc) against the tablet's own stability bound (Scene.network_bound,

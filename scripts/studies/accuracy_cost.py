@@ -30,10 +30,11 @@ The report is written from whatever is done, in WORK and in OUT: the runs that l
 table before are kept where WORK lacks them (a lost or new work folder loses nothing committed),
 so a study can go on in a fresh WORK with only what is missing (--n for part n's sizes). It is
 OUT/accuracy_cost.csv (one row per run: its economy, metrics, errors against the reference, cost
-and wall clock), OUT/accuracy_cost.md (the same as a markdown table), OUT/pareto.png (error against cost, log axes, with the Pareto
-fronts), OUT/summary.json (the scatter, the noise floor, the yardstick, the cheapest settings
-that keep the errors under 1 %, 5 %, 10 % and within the yardstick, the cost of the paper's
-studies per preset) and OUT/sweeps/ (each part's sweep table). The whole study is about 9
+and wall clock), OUT/accuracy_cost.md (the same as a markdown table), OUT/pareto.png (error
+against cost, log axes, with the Pareto fronts), OUT/summary.json (the scatter, the noise floor,
+the yardstick, the cheapest settings that keep the errors under 1 %, 5 %, 10 % and within the
+yardstick, how the cost grows with N, the cost of the paper's studies per preset) and
+OUT/sweeps/ (each part's sweep table). The whole study is about 9
 core-hours on the 2-core VM; `--smoke` runs every part at toy size in a minute (for the tests).
 """
 import argparse
@@ -56,6 +57,7 @@ from healdem.io import atomic_path, write_json  # noqa: E402
 CASES = {name: {**FIXED, **FIG8[name][0]} for name in ("none", "fast")}
 METRICS = ["sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events"]
 TABLET_METRICS = ["volume_fraction", "coordination", "L0"]
+EXTENSIVE = ["healing_events"]  # per particle against another N's reference
 PARTS = ["ref", "dt", "tau_cos", "seeds", "noise", "combos", "n", "n_speed", "relax", "records"]
 NOT_ECONOMIES = ["ref", "seeds", "noise"]  # the yardsticks
 
@@ -348,9 +350,10 @@ def errors(frame, speeds=None):
 
     The cost [s] is the compression's steps at the reference's measured ms/step, times, for
     another N, that N's ms/step over the reference tablet's from `speeds` (relative_speeds() of
-    part n_speed, measured alone; without it another N's cost is unknown, NaN). A run's wall clock also counts what else
-    the machine did meanwhile, its steps do not; `wall_clock_s` is kept as measured. `prep_speedup`: the reference tablet's preparation
-    steps over the run's tablet's, at the reference's N."""
+    part n_speed, measured alone; without it another N's cost is unknown, NaN). A run's wall
+    clock also counts what else the machine did meanwhile, its steps do not; `wall_clock_s` is
+    kept as measured. `prep_speedup`: the reference tablet's preparation steps over the run's
+    tablet's, at the reference's N. The healing events of another N are compared per particle."""
     import pandas as pd
 
     frame = frame.copy()
@@ -364,9 +367,11 @@ def errors(frame, speeds=None):
     frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["cost_s"]
     frame["prep_speedup"] = (frame["case"].map(ref["prep_steps"]) / frame["prep_steps"]).where(
         frame["n"] == frame["case"].map(ref["n"]))
+    per_particle = frame["case"].map(ref["n"]) / frame["n"]  # healing events grow with N: compared per particle
     for m in METRICS + TABLET_METRICS:
         base = frame["case"].map(ref[m])
-        frame[f"err_{m}"] = ((frame[m] - base) / base).abs()
+        value = frame[m] * per_particle if m in EXTENSIVE else frame[m]
+        frame[f"err_{m}"] = ((value - base) / base).abs()
     frame.loc[frame["case"] == "none", "err_healing_events"] = float("nan")  # no healing: 0 / 0
     frame.loc[frame["case"] == "none", "err_xi_max"] = float("nan")
     frame.loc[frame["n"] != frame["case"].map(ref["n"]), "err_L0"] = float("nan")  # another N: another size
@@ -452,7 +457,7 @@ def yardstick(spread, floor):
     """Per case and metric, what one run cannot resolve: twice the larger of the scatter over the
     tablets and the noise floor (standard deviations of three runs each; twice: a 95 % band)."""
     return {case: {m: 2 * max(spread.get(case, {}).get(m, 0.0), floor.get(case, {}).get(m, 0.0))
-                   for m in METRICS + TABLET_METRICS} for case in set(spread) | set(floor)}
+                   for m in METRICS + TABLET_METRICS} for case in CASES if case in spread or case in floor}
 
 
 def choices(frame, spread, floor):
@@ -499,6 +504,25 @@ def studies_cost(frame, dt_ratio):
     steps = float(ref["steps"].mean())
     runs = sum(count * tau / 320.0 for _, tau, count in STUDIES)  # in reference compressions
     return SEEDS * runs * steps / dt_ratio * ms / 3600
+
+
+def n_scaling(frame):
+    """How a run's cost grows with N, per case: the exponents b of power laws fitted (least squares
+    in log-log) to part n's runs, cost ∝ N^b, and of its two factors: the steps (each wall moves
+    by strain × L0 / 2, L0 ∝ N^(1/3), along a cosine of fixed amplitude a_cos and period τcos) and
+    the cost per step."""
+    import numpy as np
+
+    out = {}
+    for case in CASES:
+        rows = frame[(frame["part"] == "n") & (frame["case"] == case) & np.isfinite(frame["cost_s"])]
+        if len(rows) < 2:
+            continue
+        logn = np.log(rows["n"].astype(float))
+        fit = lambda y: float(np.polyfit(logn, np.log(y.astype(float)), 1)[0])  # noqa: E731
+        out[case] = {"n": sorted(int(n) for n in rows["n"]), "cost": fit(rows["cost_s"]), "steps": fit(rows["steps"]),
+                     "cost_per_step": fit(rows["cost_s"] / rows["steps"])}
+    return out
 
 
 def preset_dt_ratios(su):
@@ -559,9 +583,11 @@ def report(su, out):
         tmp.write_text(markdown(frame, yardstick(spread, floor)))
     write_json(out / "summary.json", {"scatter": spread, "noise_floor": floor,
                                       "yardstick": yardstick(spread, floor), "choices": choices(frame, spread, floor),
+                                      "n_scaling_exponents": n_scaling(frame),
                                       "studies_core_hours": {name: studies_cost(frame, ratio)
                                                              for name, ratio in preset_dt_ratios(su).items()},
-                                      "machine": "2-core AMD EPYC VM, 1 thread per run, 2 runs side by side",
+                                      "machine": "2-core AMD EPYC VMs (each part's CPU: doc/accuracy-cost.md), "
+                                                 "1 thread per run, 2 runs side by side",
                                       "healdem": sorted(set(frame["version"]))})
     figure(frame, out / "pareto.png", spread, floor)
     if speeds:

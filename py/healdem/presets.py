@@ -15,10 +15,11 @@ parameter given beside it wins.
 
 Preparations (`tablet_preset`, `TABLET_PRESETS`). `paper`: the paper's fixed relaxation,
 187.5 + 50 + 50 µs. `quiet`: each relaxation step ends once the kinetic energy per particle is
-below 1e-22 (relax_quiet): the paper-size tablet prepares in a tenth of the steps; its ν is
-0.57 % lower than the paper protocol's (systematic, nine times the scatter between tablets), its
-σmax/σ0 within 1.2 % (no healing) and 3.2 % (fast healing) of the paper protocol's tablet,
-inside the scatter.
+below 1e-22 (relax_quiet): the paper-size tablet prepares in 11.7 times fewer steps; its ν is
+0.57 % lower than the paper protocol's (systematic, nine times the scatter between tablets: the
+long relaxation's slow compaction, which no threshold from 1e-20 to 1e-24 keeps), its σmax/σ0
+within 1.2 % (no healing) and 3.2 % (fast healing) of the paper protocol's tablet, inside the
+scatter.
 
     prepare("tablet/", **tablet_preset("quiet", n=1728, seed=2))
     python3 -m healdem prepare --out DIR --preset quiet --seed 2

@@ -1,10 +1,10 @@
 """Named numerical settings of a compression and of a tablet's preparation, chosen from the
 accuracy-cost study (doc/accuracy-cost.md).
 
-Compressions (`preset`, `PRESETS`). They change the time step only, never the experiment (τcos, the strain,
-the tablet). `paper`: Herbst & Luding's own. `fast`: Δt = tc/20, 4.8 times fewer steps; σmax/σ0
-within 0.6 % (no healing) and 2.3 % (fast healing) of the paper's settings, well inside the
-scatter between tablets. `explore`: Δt = 0.3 tc, about 30 times fewer steps; σmax/σ0 within
+Compressions (`preset`, `PRESETS`). They change the time step only, never the experiment (τcos,
+the strain, the tablet). `paper`: Herbst & Luding's own. `fast`: Δt = tc/20, 4.8 times fewer
+steps; σmax/σ0 within 0.6 % (no healing) and 2.3 % (fast healing) of the paper's settings, well
+inside the scatter between tablets. `explore`: Δt = 0.3 tc, about 30 times fewer steps; σmax/σ0 within
 2 % (no healing) and 10 % (fast healing, about the noise of a single run): for scanning a
 parameter space, whose chosen points are then rerun with `fast`. A preset gives defaults: any
 parameter given beside it wins.

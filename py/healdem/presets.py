@@ -37,13 +37,18 @@ PRESETS = {
 }
 
 
+def _named(presets: dict, check, name: str, params: dict) -> dict:
+    """Preset `name` of `presets` with `params` on top, checked by constructing `check` from it."""
+    if name not in presets:
+        raise ValueError(f"preset = {name!r} is invalid: must be one of {', '.join(presets)}")
+    out = {**presets[name], **params}
+    check(**out)
+    return out
+
+
 def preset(name: str, **params) -> dict:
     """The compression parameters of preset `name`, with `params` on top (checked)."""
-    if name not in PRESETS:
-        raise ValueError(f"preset = {name!r} is invalid: must be one of {', '.join(PRESETS)}")
-    out = {**PRESETS[name], **params}
-    CompressionParams(**out)
-    return out
+    return _named(PRESETS, CompressionParams, name, params)
 
 
 TABLET_PRESETS = {
@@ -54,8 +59,4 @@ TABLET_PRESETS = {
 
 def tablet_preset(name: str, **params) -> dict:
     """The preparation parameters of preset `name`, with `params` on top (checked)."""
-    if name not in TABLET_PRESETS:
-        raise ValueError(f"preset = {name!r} is invalid: must be one of {', '.join(TABLET_PRESETS)}")
-    out = {**TABLET_PRESETS[name], **params}
-    TabletParams(**out)
-    return out
+    return _named(TABLET_PRESETS, TabletParams, name, params)

@@ -91,6 +91,10 @@ class Setup:
         if n is not None:  # part n for these N only (the others landed before, or are not wanted)
             self.n = n
 
+    def n_prepare(self, **more):
+        """The preparation of part n's tablets (and of part relax's source, which must be the same)."""
+        return {**self.prepare, "seed": 1, "relax_quiet": self.quiet, **more}
+
     def runs(self, **change):
         return [{**CASES[c], **self.compression, **change} for c in CASES]
 
@@ -145,7 +149,7 @@ def run_parts(su, parts, workers):
                tablet=ref_tablet)
     if "n" in parts:
         runs = [{**r, "n": n} for n in su.n for r in su.runs()]
-        _sweep("n", su, runs, workers, prepare={**su.prepare, "seed": 1, "relax_quiet": su.quiet})
+        _sweep("n", su, runs, workers, prepare=su.n_prepare())
     if "n_speed" in parts:
         measure_n_speed(su, **(dict(rounds=1, steps=200, warmup=20) if su.smoke else {}))
     if "relax" in parts:
@@ -212,7 +216,7 @@ def _relax_base(su):
         return _n_tablet(su, n)
     except ValueError:
         folder = su.work / "relax" / "tablets" / f"n={n}_relax_quiet={su.quiet:g}"
-        tablet.prepare(folder, progress=not su.smoke, **{**su.prepare, "n": n, "seed": 1, "relax_quiet": su.quiet})
+        tablet.prepare(folder, progress=not su.smoke, **su.n_prepare(n=n))
         return folder
 
 
@@ -575,7 +579,8 @@ def report(su, out):
         print("no reference run done yet: nothing to report")
         return None
     speeds = speed_measurements(out / N_SPEED, su.work / "n" / N_SPEED)
-    frame = errors(frame, relative_speeds(speeds))
+    relative = relative_speeds(speeds)
+    frame = errors(frame, relative)
     with atomic_path(out / "accuracy_cost.csv") as tmp:
         frame.to_csv(tmp, index=False)  # full precision: the landed rows are the study's record (with_landed)
     spread, floor = scatter(frame), scatter(frame, "noise")
@@ -591,7 +596,7 @@ def report(su, out):
                                       "healdem": sorted(set(frame["version"]))})
     figure(frame, out / "pareto.png", spread, floor)
     if speeds:
-        write_json(out / N_SPEED, {"relative": relative_speeds(speeds), "measurements": speeds})
+        write_json(out / N_SPEED, {"relative": relative, "measurements": speeds})
     for table in sorted(su.work.rglob("sweep.csv")):  # each part's own table, for the record
         name = "_".join(table.parent.relative_to(su.work).parts)
         landed_table(table, out / "sweeps" / f"{name}.csv")

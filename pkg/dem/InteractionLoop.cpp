@@ -110,25 +110,25 @@ HEALDEM_INLINE Real releasedSpring(const Vector3r& xi, Real kt, const Vector3r& 
     return kt / 2 * xi.dot(xi + vt * dt);
 }
 
-// Force on i and torques on i and j of candidate pair k, i at xi, j at xj moving with vj, wj (j's
-// from the particle arrays, or from the halo for a cross entry); its history updated; false if
-// it does not touch (or its centres coincide: no normal; unreachable after validation, which
+// Force on i and torques on i and j of candidate pair k, i at xi moving with vi, wi and j at xj
+// moving with vj, wj (from the particle arrays, or from the halo for the other thread's side of a
+// cross pair); its history updated; false if it does not touch (or its centres coincide: no normal; unreachable after validation, which
 // refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix, copied only when the
 // material pair differs from the previous pair's (`last`).
 template <class Fx>
-HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj,
-                              const Vector3r& vj, const Vector3r& wj, HealPhys& phys, std::size_t& last, Vector3r& f,
-                              Vector3r& ti, Vector3r& tj) {
+HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& vi,
+                              const Vector3r& wi, const Vector3r& xj, const Vector3r& vj, const Vector3r& wj,
+                              HealPhys& phys, std::size_t& last, Vector3r& f, Vector3r& ti, Vector3r& tj) {
     Vector3r rij;
     ScGeom g{};
     const Pair& pr = v.pairs[k];
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     if (!pairTouches(v, k, xi, xj, rij) ||
-        !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], v.vel[pr.i], vj,
-                                                              v.angVel[pr.i], wj, g)) {
+        !Ig2_Sphere_Sphere_ScGeom::go<velocity, Fx::friction>(rij, v.radius[pr.i], v.radius[pr.j], vi, vj, wi, wj,
+                                                              g)) {
         if (Fx::friction && v.steps && v.xi && v.deltaMax[k] != 0 && rij.squaredNorm() > 0) {  // it opened now
             const Vector3r n = rij / rij.norm();
-            const Vector3r vij = v.vel[pr.i] - vj + cross(n, v.radius[pr.i] * v.angVel[pr.i] + v.radius[pr.j] * wj);
+            const Vector3r vij = vi - vj + cross(n, v.radius[pr.i] * wi + v.radius[pr.j] * wj);
             v.steps[k].released =
                 releasedSpring(v.xi[k], v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]].kt, n, vij, v.dt);
         }
@@ -176,57 +176,64 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
                     onlyMaterial >= 0 ? &unitPhys[onlyMaterial * (nMat + 1)] : nullptr, nMat, s.dt};
 }
 
-// One thread: no cross entries; j's side goes straight to j.
-template <class Fx>
-struct NoIntake {
-    Vector3r *force, *torque;
-    HEALDEM_INLINE void ready(std::int32_t) {}
-    HEALDEM_INLINE void addJ(std::int32_t j, const Vector3r& f, const Vector3r& tj) {
-        force[j] -= f;
-        if (Fx::friction) torque[j] += tj;
-    }
-};
-
 // Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force and
 // torque stay in registers over its run (the same additions in the same order as adding to memory
-// each time), j's are added to memory. A cross pair (slot[k] >= 0) was computed already: its i
-// side comes from its record (its j side goes to j's owner). With several threads the intake puts
-// the j sides of a particle's cross entries before any other contribution to it (they come first
-// in pair order: their i belong to earlier threads): `ready(i)` before i's run, `addJ` for j.
-template <class Fx, class Intake>
+// each time), j's are added to memory. With several threads (Cross) a cross pair (slot[k] >= 0)
+// takes j's data from its halo slot and leaves j's side to j's owner, which computed it already
+// (mirrorSum): a particle's cross pairs come first in pair order, since their i belong to earlier
+// threads.
+template <class Fx, bool Cross>
 HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
-                             const CrossSideI* crossOut, Intake& intake, HealPhys& phys, std::size_t& last) {
+                             ThreadPlan& plan, int t, HealPhys& phys, std::size_t& last) {
     Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();  // torques stay 0 without friction
     for (std::size_t k = k0; k < k1;) {
         const std::int32_t i = v.pairs[k].i;
-        intake.ready(i);
         Vector3r fi = v.force[i], qi = Fx::friction ? v.torque[i] : Vector3r::Zero();
         const Vector3r xi = v.pos[i];  // a local: the force stores below cannot touch it
         for (; k < k1 && v.pairs[k].i == i; ++k) {
-            if (slot && slot[k] >= 0) {
-                const CrossSideI& r = crossOut[slot[k]];
-                if (!r.touching) continue;
-                fi += r.f;
-                if (Fx::friction) qi += r.qi;
+            const std::int32_t j = v.pairs[k].j;
+            if (Cross && slot[k] >= 0) {
+                const CrossHalo& h = plan.slot(t, slot[k]);
+                if (!pairForce<Fx>(v, k, xi, v.vel[i], v.angVel[i], h.pos, h.vel, h.angVel, phys, last, f, ti, tj))
+                    continue;
+                fi += f;
+                if (Fx::friction) qi += ti;
                 continue;
             }
-            const std::int32_t j = v.pairs[k].j;
-            if (!pairForce<Fx>(v, k, xi, v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj)) continue;
+            if (!pairForce<Fx>(v, k, xi, v.vel[i], v.angVel[i], v.pos[j], v.vel[j], v.angVel[j], phys, last, f, ti, tj))
+                continue;
             fi += f;
             if (Fx::friction) qi += ti;
-            intake.addJ(j, f, tj);
+            v.force[j] -= f;
+            if (Fx::friction) v.torque[j] += tj;
         }
         v.force[i] = fi;
         if (Fx::friction) v.torque[i] = qi;
     }
 }
 
+// j's side of cross entries [e0, e1) (ThreadPlan.hpp) for j's owner, in entry order, which is
+// (j, i): m is the view of the entries (their pairs, constants and this thread's copy of their
+// history), i's data from its halo slot haloI[e].
+template <class Fx>
+HEALDEM_INLINE void mirrorSum(const PairView& m, std::size_t e0, std::size_t e1, const std::int32_t* haloI,
+                              ThreadPlan& plan, int t, HealPhys& phys, std::size_t& last) {
+    Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();
+    for (std::size_t e = e0; e < e1; ++e) {
+        const std::int32_t j = m.pairs[e].j;
+        const CrossHalo& h = plan.slot(t, haloI[e]);
+        if (!pairForce<Fx>(m, e, h.pos, h.vel, h.angVel, m.pos[j], m.vel[j], m.angVel[j], phys, last, f, ti, tj))
+            continue;
+        m.force[j] -= f;
+        if (Fx::friction) m.torque[j] += tj;
+    }
+}
+
 // The pairs [k0, k1) a batch of lanes::kWidth touching pairs at a time: the touching pairs take
 // the next lane (the others' history dropped), each full batch's geometry and law run in vector
 // registers (dem/LudingLanes.hpp: the scalar law's numbers, bit for bit), then the forces are added
-// in pair order, as blockSum adds them: the same sums in the same order. With several threads
-// (Cross) the block's cross pairs were computed already (slot[k] >= 0): their i sides are added in
-// their place in pair order, and the intake orders the j sides (ThreadPlan.hpp).
+// in pair order, as blockSum adds them: the same sums in the same order (and the j sides of cross
+// entries as mirrorSum adds them).
 template <class Fx>
 struct Batch {
     static constexpr std::size_t W = lanes::kWidth;
@@ -256,8 +263,14 @@ struct Batch {
     }
     const bool uniform;
 
-    // Lane l: pair k (touching), its constants and history.
+    // Lane l: pair k (touching), its constants and history; i and j moving as in the view's arrays
+    // or, for the other thread's side of a cross pair, as in its halo slot.
     HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, const Vector3r& rij) {
+        const Pair& pr = v.pairs[kk];
+        take(v, l, kk, rij, v.vel[pr.i], v.angVel[pr.i], v.vel[pr.j], v.angVel[pr.j]);
+    }
+    HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, const Vector3r& rij, const Vector3r& vi,
+                             const Vector3r& wi, const Vector3r& vj, const Vector3r& wj) {
         const Pair& pr = v.pairs[kk];
         constexpr bool velocity = Fx::normalViscosity || Fx::friction;
         k[l] = kk;
@@ -268,12 +281,10 @@ struct Batch {
         kc[l] = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
         dm[l] = v.deltaMax[kk];
         if (velocity) {
-            const Vector3r &a = v.vel[pr.i], &b = v.vel[pr.j];
-            vix[l] = a[0], viy[l] = a[1], viz[l] = a[2], vjx[l] = b[0], vjy[l] = b[1], vjz[l] = b[2];
+            vix[l] = vi[0], viy[l] = vi[1], viz[l] = vi[2], vjx[l] = vj[0], vjy[l] = vj[1], vjz[l] = vj[2];
         }
         if (Fx::friction) {
-            const Vector3r &a = v.angVel[pr.i], &b = v.angVel[pr.j];
-            wix[l] = a[0], wiy[l] = a[1], wiz[l] = a[2], wjx[l] = b[0], wjy[l] = b[1], wjz[l] = b[2];
+            wix[l] = wi[0], wiy[l] = wi[1], wiz[l] = wi[2], wjx[l] = wj[0], wjy[l] = wj[1], wjz[l] = wj[2];
             const Vector3r x = v.xi ? v.xi[kk] : Vector3r::Zero();
             xix[l] = x[0], xiy[l] = x[1], xiz[l] = x[2];
         }
@@ -320,10 +331,19 @@ struct Batch {
 template <class Fx>
 constexpr bool batches = Fx::friction;
 
-template <class Fx, bool Cross, class Intake>
-void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
-                const CrossSideI* crossOut, Intake& intake) {
+// A lane's history written back to the view (pair k's, or an entry's in the entries' view).
+template <class Fx>
+HEALDEM_INLINE void keepHistory(const PairView& v, const Batch<Fx>& b, std::size_t l, std::size_t k) {
+    v.deltaMax[k] = b.dm[l];
+    if (v.snapshot) v.snapshot[k] = NormalSnapshot{b.fn[l], b.delta[l], b.deltaDot[l]};
+    if (Fx::friction && v.xi) v.xi[k] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
+}
+
+template <class Fx, bool Cross>
+void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot, ThreadPlan& plan,
+                int t) {
     Batch<Fx> b(v);
+    [[maybe_unused]] bool jSide[Batch<Fx>::W];  // per lane: j's side added here (Cross: not a cross pair)
     std::int32_t cur = -1;
     Vector3r fi = Vector3r::Zero(), qi = Vector3r::Zero();
     // Particle i's force stays in registers over its run, as in blockSum.
@@ -334,54 +354,53 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
             if (Fx::friction) v.torque[cur] = qi;
         }
         cur = i;
-        intake.ready(i);
         fi = v.force[i];
         if (Fx::friction) qi = v.torque[i];
-    };
-    auto lane = [&](std::size_t l) __attribute__((always_inline)) {
-        const std::size_t k = b.k[l];
-        const Pair& pr = v.pairs[k];
-        v.deltaMax[k] = b.dm[l];
-        if (v.snapshot) v.snapshot[k] = NormalSnapshot{b.fn[l], b.delta[l], b.deltaDot[l]};
-        if (Fx::friction && v.xi) v.xi[k] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
-        to(pr.i);
-        const Vector3r f(b.fx[l], b.fy[l], b.fz[l]);
-        fi += f;
-        if (Fx::friction) qi += Vector3r(b.tix[l], b.tiy[l], b.tiz[l]);
-        intake.addJ(pr.j, f, Fx::friction ? Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]) : Vector3r::Zero());
-    };
-    // The cross pairs from `summed` up to pair `end`, in their place among the lanes (Cross only).
-    std::size_t summed = k0;  // pairs below it are added
-    auto crossUpTo = [&](std::size_t end) __attribute__((always_inline)) {
-        for (; summed < end; ++summed) {
-            if (slot[summed] < 0) continue;
-            const CrossSideI& r = crossOut[slot[summed]];
-            if (!r.touching) continue;
-            to(v.pairs[summed].i);
-            fi += r.f;
-            if (Fx::friction) qi += r.qi;
-        }
     };
     auto flush = [&](std::size_t used) {
         b.pad(used);
         b.compute(v.dt);
         for (std::size_t l = 0; l < used; ++l) {
-            if (Cross) {
-                crossUpTo(b.k[l]);
-                ++summed;
-            }
-            lane(l);
+            const std::size_t k = b.k[l];
+            const Pair& pr = v.pairs[k];
+            keepHistory(v, b, l, k);
+            to(pr.i);
+            const Vector3r f(b.fx[l], b.fy[l], b.fz[l]);
+            fi += f;
+            if (Fx::friction) qi += Vector3r(b.tix[l], b.tiy[l], b.tiz[l]);
+            if constexpr (Cross)
+                if (!jSide[l]) continue;
+            v.force[pr.j] -= f;
+            if (Fx::friction) v.torque[pr.j] += Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]);
         }
     };
     std::size_t used = 0;
     for (std::size_t k = k0; k < k1; ++k) {
-        if (Cross && slot[k] >= 0) continue;
         Vector3r rij;
         const Pair& pr = v.pairs[k];
+        // A cross pair apart (j's data from its halo slot) and the one-thread loop as it was
+        // before there were cross pairs: merged into one, that loop lost registers (4 % of a step).
+        if constexpr (Cross) {
+            if (slot[k] >= 0) {
+                const CrossHalo& h = plan.slot(t, slot[k]);
+                if (!pairTouches(v, k, v.pos[pr.i], h.pos, rij) || !(rij.squaredNorm() > 0)) {
+                    dropHistory(v, k);
+                    continue;
+                }
+                jSide[used] = false;
+                b.take(v, used++, k, rij, v.vel[pr.i], v.angVel[pr.i], h.vel, h.angVel);
+                if (used == Batch<Fx>::W) {
+                    flush(used);
+                    used = 0;
+                }
+                continue;
+            }
+        }
         if (!pairTouches(v, k, v.pos[pr.i], v.pos[pr.j], rij) || !(rij.squaredNorm() > 0)) {
             dropHistory(v, k);
             continue;
         }
+        if constexpr (Cross) jSide[used] = true;
         b.take(v, used++, k, rij);
         if (used == Batch<Fx>::W) {
             flush(used);
@@ -389,11 +408,44 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
         }
     }
     if (used) flush(used);
-    if (Cross) crossUpTo(k1);
     if (cur >= 0) {
         v.force[cur] = fi;
         if (Fx::friction) v.torque[cur] = qi;
     }
+}
+
+// mirrorSum a batch of lanes at a time.
+template <class Fx>
+void batchedMirror(const PairView& m, std::size_t e0, std::size_t e1, const std::int32_t* haloI, ThreadPlan& plan,
+                   int t) {
+    Batch<Fx> b(m);
+    auto flush = [&](std::size_t used) {
+        b.pad(used);
+        b.compute(m.dt);
+        for (std::size_t l = 0; l < used; ++l) {
+            const std::size_t e = b.k[l];
+            const std::int32_t j = m.pairs[e].j;
+            keepHistory(m, b, l, e);
+            m.force[j] -= Vector3r(b.fx[l], b.fy[l], b.fz[l]);
+            if (Fx::friction) m.torque[j] += Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]);
+        }
+    };
+    std::size_t used = 0;
+    for (std::size_t e = e0; e < e1; ++e) {
+        Vector3r rij;
+        const std::int32_t j = m.pairs[e].j;
+        const CrossHalo& h = plan.slot(t, haloI[e]);
+        if (!pairTouches(m, e, h.pos, m.pos[j], rij) || !(rij.squaredNorm() > 0)) {
+            dropHistory(m, e);
+            continue;
+        }
+        b.take(m, used++, e, rij, h.vel, h.angVel, m.vel[j], m.angVel[j]);
+        if (used == Batch<Fx>::W) {
+            flush(used);
+            used = 0;
+        }
+    }
+    if (used) flush(used);
 }
 
 // The wall contacts a batch of lanes::kWidth at a time: each touching contact's geometry
@@ -448,17 +500,27 @@ struct WallBatch {
     }
 };
 
-// batchedSum if the kernel batches and `vectorised` asks for it; false if it did not run.
-template <class Fx, bool Cross, class Intake>
-HEALDEM_INLINE bool sumBatched(bool vectorised, const PairView& v, std::size_t k0, std::size_t k1,
-                               const std::int32_t* slot, const CrossSideI* crossOut, Intake& intake) {
+// The pairs [k0, k1) (Cross: of a thread's block) and the j sides of entries [e0, e1), batched if
+// the kernel batches and `vectorised` asks for it.
+template <class Fx, bool Cross>
+HEALDEM_INLINE void sumPairs(bool vectorised, const PairView& v, std::size_t k0, std::size_t k1,
+                             const std::int32_t* slot, ThreadPlan& plan, int t) {
     if constexpr (batches<Fx>) {
-        if (vectorised) {
-            batchedSum<Fx, Cross>(v, k0, k1, slot, crossOut, intake);
-            return true;
-        }
+        if (vectorised) return batchedSum<Fx, Cross>(v, k0, k1, slot, plan, t);
     }
-    return false;
+    HealPhys phys{};
+    std::size_t last = ~std::size_t(0);
+    blockSum<Fx, Cross>(v, k0, k1, slot, plan, t, phys, last);
+}
+template <class Fx>
+HEALDEM_INLINE void sumMirror(bool vectorised, const PairView& m, std::size_t e0, std::size_t e1,
+                              const std::int32_t* haloI, ThreadPlan& plan, int t) {
+    if constexpr (batches<Fx>) {
+        if (vectorised) return batchedMirror<Fx>(m, e0, e1, haloI, plan, t);
+    }
+    HealPhys phys{};
+    std::size_t last = ~std::size_t(0);
+    mirrorSum<Fx>(m, e0, e1, haloI, plan, t, phys, last);
 }
 
 }  // namespace
@@ -550,16 +612,41 @@ void InteractionLoop::sizePairConstants(const Scene& scene) {
 }
 
 void InteractionLoop::setPairConstants(const Scene& scene, std::size_t k0, std::size_t k1) {
+    for (std::size_t k = k0; k < k1; ++k)
+        pairConstants(scene, k, pairDeltaStar_[k], pairSlope_[k], scene.cell.enabled ? &pairShift_[k] : nullptr);
+}
+
+void InteractionLoop::pairConstants(const Scene& scene, std::size_t k, Real& deltaStar, Real& slope,
+                                    Vector3r* shift) const {
     const Particles& p = scene.particles;
     const ContactStore& c = scene.contacts;
-    for (std::size_t k = k0; k < k1; ++k) {
-        const Pair& pr = c.pairs[k];
-        const HealPhys phys = scaleToContact(unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]],
-                                             contactSize(p.radius[pr.i], p.radius[pr.j]));
-        pairDeltaStar_[k] = phys.deltaStar;
-        pairSlope_[k] = phys.plasticSlope;
-        if (scene.cell.enabled)
-            for (int a = 0; a < 3; ++a) pairShift_[k][a] = c.shift[k].s[a] * scene.cell.size[a];
+    const Pair& pr = c.pairs[k];
+    const HealPhys phys = scaleToContact(unitPhys_[p.material[pr.i] * nMat_ + p.material[pr.j]],
+                                         contactSize(p.radius[pr.i], p.radius[pr.j]));
+    deltaStar = phys.deltaStar;
+    slope = phys.plasticSlope;
+    if (shift)
+        for (int a = 0; a < 3; ++a) (*shift)[a] = c.shift[k].s[a] * scene.cell.size[a];
+}
+
+void InteractionLoop::mirrorEntries(const Scene& scene) {
+    // After every plan (in its serial part, before any thread writes this step's history): j's
+    // owner's copy of each cross entry's history, from here on updated by j's owner alone, as
+    // i's owner updates the pair's (the same inputs, the same numbers), and its constants.
+    if (plan_.plans() == mirrored_) return;
+    mirrored_ = plan_.plans();
+    const ContactStore& c = scene.contacts;
+    const std::size_t m = plan_.entries();
+    entryDeltaMax_.resize(m);
+    entryXi_.resize(c.tangential ? m : 0);
+    entryDeltaStar_.resize(m);
+    entrySlope_.resize(m);
+    entryShift_.resize(scene.cell.enabled ? m : 0);
+    for (std::size_t e = 0; e < m; ++e) {
+        const std::size_t k = static_cast<std::size_t>(plan_.entryPair(e));
+        entryDeltaMax_[e] = c.deltaMax[k];
+        if (c.tangential) entryXi_[e] = c.xi[k];
+        pairConstants(scene, k, entryDeltaStar_[e], entrySlope_[e], scene.cell.enabled ? &entryShift_[e] : nullptr);
     }
 }
 
@@ -623,7 +710,7 @@ void InteractionLoop::step(Scene& s) {
     if (pairVersion_ != c.version) {
         // A new list: the plan (made by the threads together while its shares hold), then every
         // thread the constants of its own particles' pairs, which only it reads in this step (its
-        // block and its cross entries): no barrier after.
+        // block): no barrier after.
         const bool kept = team > 1 && plan_.holds(s);
         if (kept) plan_.count(s, s.rank());
         const bool ok = s.serial([&] {
@@ -635,41 +722,45 @@ void InteractionLoop::step(Scene& s) {
             } else if (team > 1) {
                 plan_.make(s, c.version);
             }
+            mirrorEntries(s);
         });
         if (!ok) return;
-        if (kept) plan_.place(s, s.rank());
         const Scene::Range r = s.owned();
         setPairConstants(s, c.firstPairOf(r.begin), c.firstPairOf(r.end));
-    } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] { plan_.make(s, c.version); })) {
+    } else if (team > 1 && plan_.stale(s, c.version) && !s.serial([&] {
+                   plan_.make(s, c.version);
+                   mirrorEntries(s);
+               })) {
         return;
     }
     const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_, onlyMaterial_);
     const bool batched = vectorised && !c.logSteps;  // the energy balance's records come from the scalar law
-    HealPhys phys{};
-    std::size_t last = ~std::size_t(0);
     if (team == 1) {
-        NoIntake<Fx> direct{p.force.data(), p.torque.data()};
-        if (!sumBatched<Fx, false>(batched, v, 0, c.size(), nullptr, nullptr, direct))
-            blockSum<Fx>(v, 0, c.size(), nullptr, nullptr, direct, phys, last);
+        sumPairs<Fx, false>(batched, v, 0, c.size(), nullptr, plan_, 0);
         wallForces<Fx>(s);
         sumWallLoads(s);
         return;
     }
-    // Several threads: this thread's halo slots, its cross entries, then its block, taking in the
-    // j sides of its particles' entries on the way (ThreadPlan.hpp).
+    // Several threads: this thread's halo slots, the j sides of its cross entries, then its block
+    // (ThreadPlan.hpp).
     const int t = s.rank();
-    if (plan_.rebalanceDue(t) && !s.serial([&] { plan_.rebalance(s); })) return;
+    if (plan_.rebalanceDue(t) && !s.serial([&] {
+            plan_.rebalance(s);
+            mirrorEntries(s);
+        }))
+        return;
     plan_.begin(t);
     plan_.pack<Fx::normalViscosity || Fx::friction, Fx::friction>(t, p);
-    plan_.produce(t, [&](std::int32_t k, const CrossHalo& j, Vector3r& f, Vector3r& qi, Vector3r& qj)
-                         __attribute__((always_inline)) {
-        return pairForce<Fx>(v, k, v.pos[v.pairs[k].i], j.pos, j.vel, j.angVel, phys, last, f, qi, qj);
-    });
-    CrossIntake<Fx::friction> intake = plan_.intake<Fx::friction>(t, p.force.data(), p.torque.data());
-    if (!sumBatched<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(),
-                               intake))
-        blockSum<Fx>(v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.crossI(), intake, phys, last);
-    intake.finish();
+    plan_.pull<Fx::normalViscosity || Fx::friction, Fx::friction>(t);
+    PairView m = v;  // the entries' view: their pairs, constants and this thread's copy of their history
+    m.pairs = plan_.entryPairs();
+    m.shift = s.cell.enabled ? entryShift_.data() : nullptr;
+    m.deltaStar = entryDeltaStar_.data(), m.slope = entrySlope_.data();
+    m.xi = c.tangential ? entryXi_.data() : nullptr;
+    m.deltaMax = entryDeltaMax_.data();
+    m.snapshot = nullptr, m.steps = nullptr;  // records are i's owner's
+    sumMirror<Fx>(batched, m, plan_.entryBegin(t), plan_.entryEnd(t), plan_.entryHaloI(), plan_, t);
+    sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_, t);
     wallForces<Fx>(s);
     plan_.end(t);
     if (s.walls.empty()) {

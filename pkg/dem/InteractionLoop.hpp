@@ -67,6 +67,8 @@ private:
     void refreshPairConstants(const Scene& scene);  // all of them (one thread)
     void sizePairConstants(const Scene& scene);
     void setPairConstants(const Scene& scene, std::size_t k0, std::size_t k1);  // of pairs [k0, k1)
+    void pairConstants(const Scene& scene, std::size_t k, Real& deltaStar, Real& slope, Vector3r* shift) const;
+    void mirrorEntries(const Scene& scene);  // in the serial part of a new plan
 
     using Kernel = void (InteractionLoop::*)(Scene&);
     Kernel kernel_ = nullptr;
@@ -83,6 +85,11 @@ private:
 
     bool firstStep_ = false;           // the run's first step is to come
     ThreadPlan plan_;                  // several threads: shares, cross entries, halo
+    // Per cross entry (ThreadPlan.hpp), for j's owner: its copy of the pair's history (δmax, ξ)
+    // and the pair's constants, as of plan `mirrored_`.
+    std::vector<Real> entryDeltaMax_, entryDeltaStar_, entrySlope_;
+    std::vector<Vector3r> entryXi_, entryShift_;
+    std::uint64_t mirrored_ = 0;
     std::vector<char> crossed_;        // per thread: a centre on or beyond a wall this step
 };
 

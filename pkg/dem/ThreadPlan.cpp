@@ -1,5 +1,6 @@
 #include "ThreadPlan.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <thread>
 
@@ -11,11 +12,11 @@ namespace healdem {
 
 namespace {
 // Tuning (doc/performance.md "Two threads"): the shares are checked against the measured speeds
-// every kRebalanceEvery steps; a particle weighs the pairs it is i of plus kIntakeWeight per
-// cross entry it is j of (packing its halo slot and taking the entry in); a waiting thread
-// spins kSpins pause instructions before it yields the core at every look.
+// every kRebalanceEvery steps; a particle weighs the pairs it is i of plus kMirrorWeight per
+// cross entry it is j of (computing it again from the halo); a waiting thread spins kSpins pause
+// instructions before it yields the core at every look.
 constexpr std::uint64_t kRebalanceEvery = 256;
-constexpr double kIntakeWeight = 2.0;
+constexpr double kMirrorWeight = 1.0;
 constexpr int kSpins = 2000;
 constexpr std::uint64_t kLastGeneration = (std::uint64_t(1) << 32) - 1;
 }  // namespace
@@ -73,7 +74,7 @@ void ThreadPlan::split(Scene& s) {
     };
     once();
     for (const Pair& pr : pairs)
-        if (ownerOf[pr.i] != ownerOf[pr.j]) weight[pr.j] += kIntakeWeight;
+        if (ownerOf[pr.i] != ownerOf[pr.j]) weight[pr.j] += kMirrorWeight;
     once();
     work_.assign(team, 0);
     for (int t = 0; t < team; ++t)
@@ -84,16 +85,15 @@ void ThreadPlan::make(Scene& s, std::uint64_t pairVersion) {
     const int team = s.team();
     split(s);
     blockPair_.resize(team + 1);
-    produced_.resize(team);
     crossCount_.resize(static_cast<std::size_t>(team) * s.particles.size());
+    crossI_.resize(s.particles.size());
     for (int t = 0; t < team; ++t) count(s, t);
     order(s, pairVersion);
-    for (int t = 0; t < team; ++t) place(s, t);
     // Fresh progress and generations together, so that no earlier step's progress looks current.
     // (A plan that keeps the shares keeps both: the generations go on rising, and what was
     // published before it carries an older one.)
-    progress_ = std::make_unique<CrossProgress[]>(team);
-    lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<std::uint64_t>(team, 0), {}});
+    progress_ = std::make_unique<HaloProgress[]>(team);
+    lanes_.assign(team, Lane{0, 0, 0, std::vector<std::uint64_t>(team, 0), std::vector<CrossHalo>(halo_.size())});
     if (meters_.size() != static_cast<std::size_t>(team)) meters_.assign(team, Meter());
 }
 
@@ -102,8 +102,9 @@ bool ThreadPlan::holds(const Scene& s) const {
 }
 
 void ThreadPlan::count(const Scene& s, int t) {
-    // The pairs sorted by i are oriented i < j: a pair of t's block is a cross entry when its j
-    // lies beyond t's share (a later thread's).
+    // The pairs sorted by i are oriented i < j: a pair of t's block is a cross pair when its j
+    // lies beyond t's share (a later thread's). Only t writes its share's crossI_ and its row of
+    // the counts.
     const std::vector<Pair>& pairs = s.contacts.pairs;
     const std::size_t n = s.particles.size();
     const auto beyond = static_cast<std::int32_t>(s.share[t + 1]);
@@ -111,90 +112,76 @@ void ThreadPlan::count(const Scene& s, int t) {
     blockPair_[t] = k0;
     std::int32_t* count = crossCount_.data() + t * n;
     std::fill(count + beyond, count + n, 0);
-    std::size_t mine = 0;
+    std::fill(crossI_.begin() + s.share[t], crossI_.begin() + beyond, 0);
     for (std::size_t k = k0; k < k1; ++k)
         if (pairs[k].j >= beyond) {
             ++count[pairs[k].j];
-            ++mine;
+            crossI_[pairs[k].i] = 1;
         }
-    produced_[t] = mine;
 }
 
 void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
     // The cross entries in (j, i) order, the order in which j's owner adds their j sides: j by j,
     // and for one j thread by thread (an earlier thread's i are the smaller); the counts turned
-    // into places. One halo slot per distinct j, so each thread's slots are contiguous like its
-    // entries. (Thread 0 is j's owner of none: j > i.)
+    // into places. The halo slots thread by thread in particle order: one per particle that is i
+    // or j of a cross pair. Then every block's cross pairs placed, in pair order (so one j's
+    // entries come in i order). Linear in the particles and the pairs.
     const int team = s.team();
-    const std::size_t n = s.particles.size(), nPairs = s.contacts.size();
+    const std::vector<Pair>& pairs = s.contacts.pairs;
+    const std::size_t n = s.particles.size(), nPairs = pairs.size();
     const std::vector<std::size_t>& share = s.share;
     blockPair_[team] = nPairs;
-    std::size_t nEntries = 0;
-    produce_.resize(team);
-    produceAt_.assign(team, 0);
-    for (int t = 0; t < team; ++t) {
-        produce_[t].resize(produced_[t]);
-        nEntries += produced_[t];
-    }
-    for (std::vector<std::int32_t>* v : {&entryPair_, &entryJ_, &entryOwner_, &entryJOwner_, &entryHalo_, &haloJ_})
-        v->resize(nEntries);
-    crossSlot_.resize(nPairs);
-    crossI_.resize(nEntries);
-    crossJ_.resize(nEntries);
     entryFirst_.assign(team + 1, 0);
     haloFirst_.assign(team + 1, 0);
-    std::int32_t* const entryJ = entryJ_.data();
-    std::int32_t* const owner = entryOwner_.data();
-    std::int32_t* const jOwner = entryJOwner_.data();
-    std::int32_t* const halo = entryHalo_.data();
-    std::int32_t* const haloJ = haloJ_.data();
-    std::int32_t e = 0, h = 0;
-    for (int u = 1; u < team; ++u) {
+    haloParticle_.clear();
+    haloOwner_.clear();
+    slotOf_.assign(n, -1);
+    std::int32_t e = 0;
+    for (int u = 0; u < team; ++u) {
         entryFirst_[u] = static_cast<std::size_t>(e);
-        haloFirst_[u] = static_cast<std::size_t>(h);
+        haloFirst_[u] = haloParticle_.size();
         for (std::size_t j = share[u]; j < share[u + 1]; ++j) {
             const std::int32_t first = e;
             for (int t = 0; t < u; ++t) {
                 std::int32_t& c = crossCount_[t * n + j];
                 const std::int32_t k = c;
                 c = e;
-                std::int32_t* mine = produce_[t].data() + produceAt_[t];
-                for (std::int32_t q = 0; q < k; ++q, ++e) {
-                    mine[q] = e;
-                    entryJ[e] = static_cast<std::int32_t>(j);
-                    owner[e] = t;
-                    jOwner[e] = u;
-                    halo[e] = h;
-                }
-                produceAt_[t] += static_cast<std::size_t>(k);
+                e += k;
             }
-            if (e > first) haloJ[h++] = static_cast<std::int32_t>(j);
+            if (e > first || crossI_[j]) {
+                slotOf_[j] = static_cast<std::int32_t>(haloParticle_.size());
+                haloParticle_.push_back(static_cast<std::int32_t>(j));
+                haloOwner_.push_back(u);
+            }
         }
     }
-    entryFirst_[team] = nEntries;
-    haloFirst_[team] = static_cast<std::size_t>(h);
-    haloJ_.resize(static_cast<std::size_t>(h));
-    halo_.resize(haloJ_.size());
+    entryFirst_[team] = static_cast<std::size_t>(e);
+    haloFirst_[team] = haloParticle_.size();
+    halo_.resize(haloParticle_.size());
+    for (Lane& l : lanes_) l.halo.resize(halo_.size());
+    entryPair_.resize(static_cast<std::size_t>(e));
+    entryHaloI_.resize(static_cast<std::size_t>(e));
+    entryPairs_.resize(static_cast<std::size_t>(e));
+    crossSlot_.resize(nPairs);
+    for (int t = 0; t < team; ++t) {
+        const auto beyond = static_cast<std::int32_t>(share[t + 1]);
+        std::int32_t* next = crossCount_.data() + t * n;
+        for (std::size_t k = blockPair_[t], end = blockPair_[t + 1]; k < end; ++k) {
+            const Pair& pr = pairs[k];
+            if (pr.j < beyond) {
+                crossSlot_[k] = -1;
+                continue;
+            }
+            const std::int32_t q = next[pr.j]++;
+            entryPair_[q] = static_cast<std::int32_t>(k);
+            entryPairs_[q] = pr;
+            entryHaloI_[q] = slotOf_[pr.i];
+            crossSlot_[k] = slotOf_[pr.j];
+        }
+    }
     version_ = pairVersion;
     team_ = team;
-}
-
-void ThreadPlan::place(const Scene& s, int t) {
-    // t's block in pair order: each cross entry at the next place of its j (so one j's entries
-    // come in i order), and each pair's entry or -1.
-    const std::vector<Pair>& pairs = s.contacts.pairs;
-    const auto beyond = static_cast<std::int32_t>(s.share[t + 1]);
-    std::int32_t* next = crossCount_.data() + t * s.particles.size();
-    for (std::size_t k = blockPair_[t], end = blockPair_[t + 1]; k < end; ++k) {
-        const std::int32_t j = pairs[k].j;
-        if (j < beyond) {
-            crossSlot_[k] = -1;
-            continue;
-        }
-        const std::int32_t e = next[j]++;
-        entryPair_[e] = static_cast<std::int32_t>(k);
-        crossSlot_[k] = e;
-    }
+    ++plans_;
 }
 
 bool ThreadPlan::rebalanceDue(int t) const { return meters_[t].steps == kRebalanceEvery; }

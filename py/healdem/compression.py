@@ -348,8 +348,14 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
         say(f"warning: stress_strain.png not drawn: {type(e).__name__}: {e}")
     params = {"compression": mine, "tablet": tablet_params, "tablet_folder": ident["folder"],
               "tablet_sha256": ident["sha256"], "threads": threads}
-    write_results(out, params, series, summary, fig, log="\n".join(log) + "\n",
-                  folders=[work / "vtk"] if (work / "vtk").is_dir() else [])
+    try:
+        write_results(out, params, series, summary, fig, log="\n".join(log) + "\n",
+                      folders=[work / "vtk"] if (work / "vtk").is_dir() else [])
+    finally:
+        if fig is not None:  # pyplot keeps every figure until closed: a sweep worker's would pile up
+            import matplotlib.pyplot as plt
+
+            plt.close(fig)
     shutil.rmtree(work, ignore_errors=True)
     return load_results(out)
 

@@ -242,8 +242,12 @@ def test_a_record_takes_every_length_at_the_instant_of_its_stresses(tablets, tmp
 
 
 def test_tau_d_0_runs_and_keeps_its_results(tablets, tmp_path):
+    import matplotlib.pyplot as plt
+
+    open_before = plt.get_fignums()
     series, summary = compression.compress(tablets[0], tmp_path / "r", healing="local", tau_d=0.0, **FAST)
     assert (tmp_path / "r" / "stress_strain.png").exists()
+    assert plt.get_fignums() == open_before  # drawn and closed: a sweep worker's figures do not pile up
     assert "every step" in (tmp_path / "r" / "log.txt").read_text()
     assert files(tmp_path) == ["r"]
 

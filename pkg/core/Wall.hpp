@@ -40,11 +40,18 @@ struct Wall {
     Schedule pressure;     // pressure mode: p(t) [1e9 Pa], pushing the wall into the sample
     Schedule motion;       // motion mode: position x(t) [mm]
 
-    // Unit normal pointing into the sample (from the wall to a particle touching it).
+    // Unit normal pointing into the sample (from the wall to a particle touching it), and a
+    // velocity relative to the wall (which moves along its axis). Both built component by
+    // component: an indexed store (n[axis] = ...) sends the vector through memory, and reading
+    // it back whole stalls on that narrow store (store forwarding: 40 % of the wall contacts'
+    // time, doc/benchmarks/log.md 2026-12-22).
     Vector3r inwardNormal() const {
-        Vector3r n = Vector3r::Zero();
-        n[axis] = side < 0 ? 1 : -1;
-        return n;
+        const Real s = inwardSign();
+        return Vector3r(axis == 0 ? s : 0, axis == 1 ? s : 0, axis == 2 ? s : 0);
+    }
+    Vector3r relativeVelocity(const Vector3r& v) const {
+        return Vector3r(axis == 0 ? v[0] - velocity : v[0], axis == 1 ? v[1] - velocity : v[1],
+                        axis == 2 ? v[2] - velocity : v[2]);
     }
     Real inwardSign() const { return side < 0 ? 1 : -1; }
     std::string name() const { return std::string(1, "xyz"[axis]) + (side < 0 ? "-" : "+"); }

@@ -114,8 +114,7 @@ void EnergyTracker::action(Scene& s) {
                 if (r.released != 0) sum.opened(r);
                 continue;
             }
-            Vector3r vRel = p.vel[i] + r.armI * cross(r.normal, p.angVel[i]);
-            vRel[wall.axis] -= wall.velocity;
+            const Vector3r vRel = wall.relativeVelocity(p.vel[i] + r.armI * cross(r.normal, p.angVel[i]));
             sum.add(r, vRel, r.kc, dt);  // walls never heal
             sum.walls += (r.fHys + r.fDashpot) * r.normal[wall.axis] * uMean * dt;
         }

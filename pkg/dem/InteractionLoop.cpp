@@ -776,13 +776,18 @@ void InteractionLoop::wallForces(Scene& s) {
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     const Scene::Range r = s.owned();
-    // The law's force on particle i from a wall (the scalar law's order of additions).
-    auto apply = [&](std::size_t i, Real fn, const Vector3r& n, const Vector3r& ft, Real arm)
+    // The law's force on particle i from a wall (the scalar law's order of additions: f_n n, then
+    // f_t, and the torque -arm n × f_t as cross() computes it), component by component: built as
+    // vectors from the lanes' scalars, GCC packed them through the stack, and the wide loads
+    // stalled on the narrow stores (store forwarding, benchmarks/log.md 2026-12-22).
+    auto apply = [&](std::size_t i, Real fn, Real n0, Real n1, Real n2, Real f0, Real f1, Real f2, Real arm)
         __attribute__((always_inline)) {
-        p.force[i] += fn * n;
+        Vector3r& F = p.force[i];
+        F[0] += fn * n0, F[1] += fn * n1, F[2] += fn * n2;
         if (Fx::friction) {
-            p.force[i] += ft;
-            p.torque[i] -= arm * cross(n, ft);
+            F[0] += f0, F[1] += f1, F[2] += f2;
+            Vector3r& T = p.torque[i];
+            T[0] -= arm * (n1 * f2 - n2 * f1), T[1] -= arm * (n2 * f0 - n0 * f2), T[2] -= arm * (n0 * f1 - n1 * f0);
         }
     };
     WallBatch<Fx> b;
@@ -797,7 +802,7 @@ void InteractionLoop::wallForces(Scene& s) {
                 WallContacts& wc = s.wallContacts[b.wall[l]];
                 wc.deltaMax[i] = b.dm[l];
                 if (tang) wc.xi[i] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
-                apply(i, b.fn[l], Vector3r(b.nx[l], b.ny[l], b.nz[l]), Vector3r(b.ftx[l], b.fty[l], b.ftz[l]), b.armI[l]);
+                apply(i, b.fn[l], b.nx[l], b.ny[l], b.nz[l], b.ftx[l], b.fty[l], b.ftz[l], b.armI[l]);
                 *b.load[l] = b.fn[l];
             }
             used = 0;
@@ -822,8 +827,7 @@ void InteractionLoop::wallForces(Scene& s) {
                     log[i].touching = false;
                     if (tang && wc.deltaMax[i] != 0) {  // it opened now
                         const Vector3r n = wall.inwardNormal();
-                        Vector3r vij = p.vel[i] + p.radius[i] * cross(n, p.angVel[i]);
-                        vij[wall.axis] -= wall.velocity;
+                        const Vector3r vij = wall.relativeVelocity(p.vel[i] + p.radius[i] * cross(n, p.angVel[i]));
                         log[i].released = releasedSpring(wc.xi[i], unitWallPhys_[w * nMat_ + p.material[i]].kt, n, vij, s.dt);
                     }
                 }
@@ -848,7 +852,7 @@ void InteractionLoop::wallForces(Scene& s) {
             Law2_ScGeom_HealPhys_Luding::go<Fx>(g, phys, kc, s.dt, h, lf);
             if (log) log[i] = contactStep<Fx>(static_cast<std::int32_t>(i), -1, g, phys, kc, wc.deltaMax[i], h, lf, tang, s.dt);
             storeHistory(wc.deltaMax, wc.xi, i, tang, h);
-            apply(i, lf.fn, g.normal, lf.ft, g.armI);
+            apply(i, lf.fn, g.normal[0], g.normal[1], g.normal[2], lf.ft[0], lf.ft[1], lf.ft[2], g.armI);
             load = lf.fn;
         }
     }

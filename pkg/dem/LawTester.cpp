@@ -93,9 +93,8 @@ Real LawTester::contactKc() const { return wall_ ? wall_->kc : healdem::contactK
 Vector3r LawTester::relativePosition() const { return wall_ ? xI_ : Vector3r(xI_ - xJ_); }
 
 Vector3r LawTester::relativeVelocity() const {
-    Vector3r v = vI_ - vJ_;
-    if (wall_) v[wall_->axis] -= wall_->velocity;
-    return v;
+    const Vector3r v = vI_ - vJ_;
+    return wall_ ? wall_->relativeVelocity(v) : v;
 }
 
 void LawTester::checkDt() const {

@@ -53,14 +53,13 @@ struct Ig2_Wall_Sphere_ScGeom {
     HEALDEM_INLINE static void go(const Wall& w, const Vector3r& ri, Real ai, const Vector3r& vi,
                    const Vector3r& wi, ScGeom& g) {
         g.normal = w.inwardNormal();
-        g.delta = ai - (ri[w.axis] - w.position) * g.normal[w.axis];
+        g.delta = ai - (ri[w.axis] - w.position) * w.inwardSign();
         g.armI = ai - g.delta / 2;
         g.armJ = 0;
         if (velocity) {
             Vector3r vij = vi;
             if (spin) vij += g.armI * cross(g.normal, wi);
-            vij[w.axis] -= w.velocity;
-            setRelativeVelocity(g, vij);
+            setRelativeVelocity(g, w.relativeVelocity(vij));
         }
     }
 };

@@ -134,7 +134,6 @@ void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
     entryFirst_.assign(team + 1, 0);
     haloFirst_.assign(team + 1, 0);
     haloParticle_.clear();
-    haloOwner_.clear();
     slotOf_.assign(n, -1);
     std::int32_t e = 0;
     for (int u = 0; u < team; ++u) {
@@ -151,7 +150,6 @@ void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
             if (e > first || crossI_[j]) {
                 slotOf_[j] = static_cast<std::int32_t>(haloParticle_.size());
                 haloParticle_.push_back(static_cast<std::int32_t>(j));
-                haloOwner_.push_back(u);
             }
         }
     }

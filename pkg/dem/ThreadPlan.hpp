@@ -112,7 +112,7 @@ private:
     std::vector<std::size_t> entryFirst_;
     // Halo slots: one per particle that is i or j of a cross pair, each thread's contiguous and
     // ascending, [haloFirst_[t], haloFirst_[t + 1]).
-    std::vector<std::int32_t> haloParticle_, haloOwner_, slotOf_;  // slotOf_: per particle, or -1
+    std::vector<std::int32_t> haloParticle_, slotOf_;  // slotOf_: per particle, or -1
     std::vector<std::size_t> haloFirst_;
     std::vector<char> crossI_;            // per particle: i of a cross pair (count)
     std::vector<double> weight_;          // split()'s scratch, per particle (kept: no allocation per plan)

@@ -1,9 +1,10 @@
 #!/usr/bin/python3
 """The speed of the real runs beside the static benchmark at the same N and effect set
 (doc/performance.md "Real runs"): each preparation stage from its saved state (its walls, modes
-and engines as the preparation left them), a compression with fast local healing from the last
-state, and the static reference packing (periodic, no walls) with the same material switches.
-Each case in its own process, CPU time per step over `steps` steps after `warmup`, interleaved
+and engines as the preparation left them; the stages whose state the folder keeps: a sweep's
+tablet folders keep them, scripts/data/tablet_1728 does not), a compression with fast local
+healing from the prepared tablet, and the static reference packing (periodic, no walls) with the
+same material switches. Each case in its own process, CPU time per step over `steps` steps after `warmup`, interleaved
 over `rounds`, the median; 1 thread.
 
     /usr/bin/python3 scripts/bench/real_runs.py TABLET_DIR [--steps 3000] [--warmup 500] [--rounds 3]
@@ -35,11 +36,9 @@ def worker(case, folder, steps, warmup):
     else:
         folder = pathlib.Path(folder)
         if case == "compression":
-            from healdem import compression
+            from healdem import compression, tablet
 
-            last = sorted(folder.glob("[0-9]*.hdem"))[-1]
-            s = healdem.Scene.load(str(last))
-            params = json.loads((folder / "params.json").read_text())["params"]
+            s, params = tablet.load_tablet(folder)  # the prepared tablet, as a compression starts from it
             compression.setup(s, compression.CompressionParams(healing="local"), params)
         else:
             s = healdem.Scene.load(str(folder / f"{case}.hdem"))

@@ -8,6 +8,8 @@ same material switches. Each case in its own process, CPU time per step over `st
 over `rounds`, the median; 1 thread.
 
     /usr/bin/python3 scripts/bench/real_runs.py TABLET_DIR [--steps 3000] [--warmup 500] [--rounds 3]
+        [--build BUILD/python]
+    /usr/bin/python3 scripts/bench/real_runs.py TABLET_DIR --worker compression [--build B]   # one case
 """
 import argparse
 import json
@@ -23,8 +25,8 @@ STATIC = {"1_loose": {"mu": 0.0, "kc": 0.0}, "2_sintering": {"kc": 0.0}, "3_rele
           "4b_symmetric": {}, "4c_x_fixed": {}, "compression": {}}
 
 
-def worker(case, folder, steps, warmup):
-    sys.path.insert(0, str(ROOT / "build" / "python"))
+def worker(case, folder, steps, warmup, build):
+    sys.path.insert(0, str(build))
     sys.path.insert(0, str(ROOT / "tests" / "python"))
     import healdem
 
@@ -57,9 +59,11 @@ def main():
     ap.add_argument("--warmup", type=int, default=500)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--worker")
+    ap.add_argument("--build", default=str(ROOT / "build" / "python"),
+                    help="the healdem package's folder (another build, for an A/B of one case)")
     a = ap.parse_args()
     if a.worker:
-        print(json.dumps(worker(a.worker, a.tablet, a.steps, a.warmup)))
+        print(json.dumps(worker(a.worker, a.tablet, a.steps, a.warmup, a.build)))
         return
     folder = pathlib.Path(a.tablet)
     stages = [s for s in STATIC if s == "compression" or (folder / f"{s}.hdem").exists()]
@@ -69,7 +73,8 @@ def main():
     for _ in range(a.rounds):
         for c in cases:
             out = subprocess.run([sys.executable, __file__, a.tablet, "--worker", c, "--steps", str(a.steps),
-                                  "--warmup", str(a.warmup)], capture_output=True, text=True, check=True)
+                                  "--warmup", str(a.warmup), "--build", a.build], capture_output=True, text=True,
+                                 check=True)
             ms, n, contacts = json.loads(out.stdout.strip().splitlines()[-1])
             times[c].append(ms)
             info[c] = (n, contacts)

@@ -378,8 +378,9 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
     for (std::size_t k = k0; k < k1; ++k) {
         Vector3r rij;
         const Pair& pr = v.pairs[k];
-        // A cross pair apart (j's data from its halo slot) and the one-thread loop as it was
-        // before there were cross pairs: merged into one, that loop lost registers (4 % of a step).
+        // A cross pair apart (j's data from its halo slot), and a plain pair staged by the take
+        // that reads the view's arrays: merged into one expression, the one-thread loop kept two
+        // more values in registers and ran 2-3 % slower (benchmarks/log.md 2026-12-22).
         if constexpr (Cross) {
             if (slot[k] >= 0) {
                 const CrossHalo& h = plan.slot(t, slot[k]);

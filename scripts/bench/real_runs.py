@@ -46,6 +46,7 @@ def worker(case, folder, steps, warmup, build):
             s = healdem.Scene.load(str(folder / f"{case}.hdem"))
             s.engines = [e for e in s.engines if not isinstance(e, healdem.Recorder)]
     s.log = None
+    s.threads = 1  # a state file keeps the thread count it was run with; CPU time is one thread's
     s.run(warmup)
     t = time.process_time()
     s.run(steps)

@@ -368,7 +368,9 @@ def errors(frame, speeds=None):
     for i, r in frame[frame["n"] != frame["case"].map(ref["n"])].iterrows():
         size[i] = known.get(str(int(r["n"])), float("nan"))
     frame["cost_s"] = frame["steps"] * ms_ref * size
-    frame["speedup"] = frame["case"].map(ref["wall_clock_s"]) / frame["cost_s"]
+    # The reference's cost over the run's, as steps (the same ratio, exact: the reference's is 1,
+    # where wall / (steps × wall / steps) need not round to 1).
+    frame["speedup"] = frame["case"].map(ref["steps"]) / (frame["steps"] * size)
     frame["prep_speedup"] = (frame["case"].map(ref["prep_steps"]) / frame["prep_steps"]).where(
         frame["n"] == frame["case"].map(ref["n"]))
     per_particle = frame["case"].map(ref["n"]) / frame["n"]  # healing events grow with N: compared per particle

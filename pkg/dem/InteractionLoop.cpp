@@ -112,9 +112,10 @@ HEALDEM_INLINE Real releasedSpring(const Vector3r& xi, Real kt, const Vector3r& 
 
 // Force on i and torques on i and j of candidate pair k, i at xi moving with vi, wi and j at xj
 // moving with vj, wj (from the particle arrays, or from the halo for the other thread's side of a
-// cross pair); its history updated; false if it does not touch (or its centres coincide: no normal; unreachable after validation, which
-// refuses overlaps beyond δ*). `phys` holds the material pair's Ip2 mix, copied only when the
-// material pair differs from the previous pair's (`last`).
+// cross pair); its history updated; false if it does not touch (or its centres coincide: no
+// normal; unreachable after validation, which refuses overlaps beyond δ*). `phys` holds the
+// material pair's Ip2 mix, copied only when the material pair differs from the previous pair's
+// (`last`).
 template <class Fx>
 HEALDEM_INLINE bool pairForce(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& vi,
                               const Vector3r& wi, const Vector3r& xj, const Vector3r& vj, const Vector3r& wj,

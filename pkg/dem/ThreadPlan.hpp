@@ -37,8 +37,8 @@ struct alignas(64) HaloProgress {
 
 // Wait until `published` reaches `need` (seen: the last value read, which spares the other core's
 // cache line); the seconds waited are added to `waited`. Spins a bounded while, then yields the
-// core (doc/performance.md "Tuning constants"). The test inline, the waiting out of line: a call
-// at every cross pair would make the pair loop around it spill and reload its vector registers.
+// core (doc/performance.md "Tuning constants"). Only pull waits, before the pair loops: a call
+// inside them would make them spill and reload their vector registers.
 void awaitPublished(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen,
                     double& waited);
 

@@ -4,8 +4,8 @@
 and engines as the preparation left them; the stages whose state the folder keeps: a sweep's
 tablet folders keep them, scripts/data/tablet_1728 does not), a compression with fast local
 healing from the prepared tablet, and the static reference packing (periodic, no walls) with the
-same material switches. Each case in its own process, CPU time per step over `steps` steps after `warmup`, interleaved
-over `rounds`, the median; 1 thread.
+same material switches. Each case in its own process, CPU time per step over `steps` steps after
+`warmup`, interleaved over `rounds`, the median; 1 thread.
 
     /usr/bin/python3 scripts/bench/real_runs.py TABLET_DIR [--steps 3000] [--warmup 500] [--rounds 3]
         [--build BUILD/python]

@@ -241,7 +241,7 @@ struct Batch {
     using B = lanes::Batch;
     alignas(64) Real rx[W], ry[W], rz[W], ai[W], aj[W], kc[W], dm[W], ds[W], sl[W];
     alignas(64) Real k1[W], kt[W], gn[W], gt[W], mu[W];
-    alignas(64) Real vix[W], viy[W], viz[W], vjx[W], vjy[W], vjz[W];
+    alignas(64) Real vx[W], vy[W], vz[W];  // v_i - v_j (the geometry's first operation, done here)
     alignas(64) Real wix[W], wiy[W], wiz[W], wjx[W], wjy[W], wjz[W];
     alignas(64) Real xix[W], xiy[W], xiz[W];
     // results
@@ -282,7 +282,7 @@ struct Batch {
         kc[l] = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
         dm[l] = v.deltaMax[kk];
         if (velocity) {
-            vix[l] = vi[0], viy[l] = vi[1], viz[l] = vi[2], vjx[l] = vj[0], vjy[l] = vj[1], vjz[l] = vj[2];
+            vx[l] = vi[0] - vj[0], vy[l] = vi[1] - vj[1], vz[l] = vi[2] - vj[2];
         }
         if (Fx::friction) {
             wix[l] = wi[0], wiy[l] = wi[1], wiz[l] = wi[2], wjx[l] = wj[0], wjy[l] = wj[1], wjz[l] = wj[2];
@@ -293,7 +293,7 @@ struct Batch {
     // Lanes past `used` repeat lane 0 (their results are not read).
     HEALDEM_INLINE void pad(std::size_t used) {
         for (std::size_t l = used; l < W; ++l) {
-            Real* all[] = {rx, ry, rz, ai, aj, kc, dm, ds, sl, k1, kt, gn, gt, mu, vix, viy, viz, vjx, vjy, vjz,
+            Real* all[] = {rx, ry, rz, ai, aj, kc, dm, ds, sl, k1, kt, gn, gt, mu, vx, vy, vz,
                            wix, wiy, wiz, wjx, wjy, wjz, xix, xiy, xiz};
             for (Real* a : all) a[l] = a[0];
         }
@@ -303,7 +303,7 @@ struct Batch {
         lanes::Contact<B> c;
         c.rij = at3(rx, ry, rz);
         c.ai = at(ai), c.aj = at(aj);
-        if (velocity) c.vi = at3(vix, viy, viz), c.vj = at3(vjx, vjy, vjz);
+        if (velocity) c.vij = at3(vx, vy, vz);
         if (Fx::friction) c.wi = at3(wix, wiy, wiz), c.wj = at3(wjx, wjy, wjz);
         lanes::geometry<velocity, Fx::friction>(c);
         c.k1 = at(k1), c.gammaN = at(gn), c.deltaStar = at(ds), c.slope = at(sl), c.kc = at(kc), c.deltaMax = at(dm);

@@ -69,8 +69,8 @@ HEALDEM_INLINE V3<T> select(const M& m, const V3<T>& a, const V3<T>& b) {
 // One pair's (or one batch's) inputs and results; the constants are the pair's HealPhys.
 template <class T>
 struct Contact {
-    // geometry inputs: r_ij (periodic shift applied), radii, velocities, spins
-    V3<T> rij, vi, vj, wi, wj;
+    // geometry inputs: r_ij (periodic shift applied), radii, v_i - v_j, spins
+    V3<T> rij, vij, wi, wj;
     T ai, aj;
     // constants and history
     T k1, kt, gammaN, gammaT, mu, deltaStar, slope, kc, deltaMax;
@@ -89,7 +89,7 @@ HEALDEM_INLINE void geometry(Contact<T>& c) {
     c.armI = c.ai - c.delta / T(2);
     c.armJ = c.aj - c.delta / T(2);
     if (velocity) {
-        V3<T> vij = c.vi - c.vj;
+        V3<T> vij = c.vij;  // v_i - v_j, taken by the caller
         if (spin) vij = vij + cross(c.normal, c.armI * c.wi + c.armJ * c.wj);
         const T vn = dot(c.normal, vij);
         c.deltaDot = -vn;

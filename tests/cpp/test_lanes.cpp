@@ -118,8 +118,7 @@ template <class T>
 lanes::Contact<T> run(const Case* c, std::size_t w, Real dt) {
     lanes::Contact<T> l{};
     l.rij = gather3<T>(c, w, [](const Case& x) { return x.rij; });
-    l.vi = gather3<T>(c, w, [](const Case& x) { return x.vi; });
-    l.vj = gather3<T>(c, w, [](const Case& x) { return x.vj; });
+    l.vij = gather3<T>(c, w, [](const Case& x) { return x.vi; }) - gather3<T>(c, w, [](const Case& x) { return x.vj; });
     l.wi = gather3<T>(c, w, [](const Case& x) { return x.wi; });
     l.wj = gather3<T>(c, w, [](const Case& x) { return x.wj; });
     l.xi = gather3<T>(c, w, [](const Case& x) { return x.xi; });

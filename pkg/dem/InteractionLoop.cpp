@@ -239,8 +239,8 @@ template <class Fx>
 struct Batch {
     static constexpr std::size_t W = lanes::kWidth;
     using B = lanes::Batch;
-    alignas(64) Real rx[W], ry[W], rz[W], ai[W], aj[W], kc[W], dm[W], ds[W], sl[W];
-    alignas(64) Real k1[W], kt[W], gn[W], gt[W], mu[W];
+    alignas(64) Real rx[W], ry[W], rz[W], ai[W], aj[W], kc[W], dm[W];
+    alignas(64) Real k1[W], kt[W], gn[W], gt[W], mu[W], ds[W], sl[W];  // ds, sl: δ* and the slope for a12 = 1
     alignas(64) Real vx[W], vy[W], vz[W];  // v_i - v_j (the geometry's first operation, done here)
     alignas(64) Real wix[W], wiy[W], wiz[W], wjx[W], wjy[W], wjz[W];
     alignas(64) Real xix[W], xiy[W], xiz[W];
@@ -254,7 +254,7 @@ struct Batch {
 
     // The material pair's constants in lane l.
     HEALDEM_INLINE void constants(std::size_t l, const HealPhys& u) {
-        k1[l] = u.k1, gn[l] = u.gamma_n;
+        k1[l] = u.k1, gn[l] = u.gamma_n, ds[l] = u.deltaStar, sl[l] = u.plasticSlope;
         if (Fx::friction) kt[l] = u.kt, gt[l] = u.gamma_t, mu[l] = u.mu;
     }
     // With one material every lane's constants are the same: set once, never staged.
@@ -278,7 +278,6 @@ struct Batch {
         rx[l] = rij[0], ry[l] = rij[1], rz[l] = rij[2];
         ai[l] = v.radius[pr.i], aj[l] = v.radius[pr.j];
         if (!uniform) constants(l, v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]]);
-        ds[l] = v.deltaStar[kk], sl[l] = v.slope[kk];
         kc[l] = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
         dm[l] = v.deltaMax[kk];
         if (velocity) {
@@ -306,7 +305,11 @@ struct Batch {
         if (velocity) c.vij = at3(vx, vy, vz);
         if (Fx::friction) c.wi = at3(wix, wiy, wiz), c.wj = at3(wjx, wjy, wjz);
         lanes::geometry<velocity, Fx::friction>(c);
-        c.k1 = at(k1), c.gammaN = at(gn), c.deltaStar = at(ds), c.slope = at(sl), c.kc = at(kc), c.deltaMax = at(dm);
+        // The pair's δ* and plastic slope from its a12 (Ip2's scaleToContact, as the scalar kernel's
+        // arrays hold them): two divisions a batch instead of two values staged a lane.
+        const B a12 = B(2) * c.ai * c.aj / (c.ai + c.aj);
+        c.deltaStar = at(ds) * a12, c.slope = at(sl) / a12;
+        c.k1 = at(k1), c.gammaN = at(gn), c.kc = at(kc), c.deltaMax = at(dm);
         lanes::normal<Fx>(c);
         c.deltaMax.store_aligned(dm);
         c.fn.store_aligned(fn);

@@ -78,7 +78,8 @@ private:
     std::vector<HealPhys> unitPhys_;      // per material pair, for a12 = 1 (Ip2; δf left NaN)
     std::vector<HealPhys> unitWallPhys_;  // per (wall, material), for a12 = 1
     // δ* and (k2-k1)/δ* of each candidate pair (they depend on its a12) and its image offset,
-    // valid for pair list `pairVersion_`: spares the law two divisions per contact and step.
+    // valid for pair list `pairVersion_`: spares the scalar law two divisions per contact and step
+    // (the batched law computes them from the radii, two divisions a batch, cheaper than staging).
     std::vector<Real> pairDeltaStar_, pairSlope_;
     std::vector<Vector3r> pairShift_;  // periodic image offset shift ⊙ L of each pair
     std::uint64_t pairVersion_ = ~std::uint64_t(0);

@@ -239,7 +239,7 @@ template <class Fx>
 struct Batch {
     static constexpr std::size_t W = lanes::kWidth;
     using B = lanes::Batch;
-    alignas(64) Real rx[W], ry[W], rz[W], ai[W], aj[W], kc[W], dm[W];
+    alignas(64) Real rx[W], ry[W], rz[W], ai[W], aj[W], kci[W], kcj[W], dm[W];
     alignas(64) Real k1[W], kt[W], gn[W], gt[W], mu[W], ds[W], sl[W];  // ds, sl: δ* and the slope for a12 = 1
     alignas(64) Real vx[W], vy[W], vz[W];  // v_i - v_j (the geometry's first operation, done here)
     alignas(64) Real wix[W], wiy[W], wiz[W], wjx[W], wjy[W], wjz[W];
@@ -278,7 +278,7 @@ struct Batch {
         rx[l] = rij[0], ry[l] = rij[1], rz[l] = rij[2];
         ai[l] = v.radius[pr.i], aj[l] = v.radius[pr.j];
         if (!uniform) constants(l, v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]]);
-        kc[l] = Fx::adhesion ? contactKc(v.kc[pr.i], v.kc[pr.j]) : Real(0);
+        if (Fx::adhesion) kci[l] = v.kc[pr.i], kcj[l] = v.kc[pr.j];
         dm[l] = v.deltaMax[kk];
         if (velocity) {
             vx[l] = vi[0] - vj[0], vy[l] = vi[1] - vj[1], vz[l] = vi[2] - vj[2];
@@ -292,7 +292,7 @@ struct Batch {
     // Lanes past `used` repeat lane 0 (their results are not read).
     HEALDEM_INLINE void pad(std::size_t used) {
         for (std::size_t l = used; l < W; ++l) {
-            Real* all[] = {rx, ry, rz, ai, aj, kc, dm, ds, sl, k1, kt, gn, gt, mu, vx, vy, vz,
+            Real* all[] = {rx, ry, rz, ai, aj, kci, kcj, dm, ds, sl, k1, kt, gn, gt, mu, vx, vy, vz,
                            wix, wiy, wiz, wjx, wjy, wjz, xix, xiy, xiz};
             for (Real* a : all) a[l] = a[0];
         }
@@ -309,7 +309,8 @@ struct Batch {
         // arrays hold them): two divisions a batch instead of two values staged a lane.
         const B a12 = B(2) * c.ai * c.aj / (c.ai + c.aj);
         c.deltaStar = at(ds) * a12, c.slope = at(sl) / a12;
-        c.k1 = at(k1), c.gammaN = at(gn), c.kc = at(kc), c.deltaMax = at(dm);
+        c.kc = Fx::adhesion ? lanes::harmonicMeanOf(at(kci), at(kcj)) : B(0);  // contactKc
+        c.k1 = at(k1), c.gammaN = at(gn), c.deltaMax = at(dm);
         lanes::normal<Fx>(c);
         c.deltaMax.store_aligned(dm);
         c.fn.store_aligned(fn);

@@ -41,6 +41,15 @@ HEALDEM_INLINE T maxOf(const T& a, const T& b) { return select(a < b, b, a); }
 template <class T>
 HEALDEM_INLINE T minOf(const T& a, const T& b) { return select(b < a, b, a); }
 
+// Ip2's harmonicMean (Ip2_HealMat_HealMat_HealPhys.hpp), lane by lane: a where a == b, else
+// 2ab/(a+b) where both are positive, else 0; the division only where a lane needs it.
+template <class T>
+HEALDEM_INLINE T harmonicMeanOf(const T& a, const T& b) {
+    const auto same = a == b;
+    if (!anyOf(!same)) return a;
+    return select(same, a, select((a > T(0)) & (b > T(0)), T(2) * a * b / (a + b), T(0)));
+}
+
 template <class T>
 struct V3 {
     T x, y, z;

@@ -62,6 +62,18 @@ HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r
     return rij.squaredNorm() < sumR * sumR;
 }
 
+// pairTouches for the batched loops, in components (the same operations; as a Vector3r, r_ij went
+// through the stack on its way into the lanes), and false also for coincident centres (no normal).
+HEALDEM_INLINE bool laneTouches(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj, Real& rx,
+                                Real& ry, Real& rz) {
+    const Pair& pr = v.pairs[k];
+    rx = xi[0] - xj[0], ry = xi[1] - xj[1], rz = xi[2] - xj[2];
+    if (v.shift) rx += v.shift[k][0], ry += v.shift[k][1], rz += v.shift[k][2];
+    const Real sumR = v.radius[pr.i] + v.radius[pr.j];
+    const Real d2 = rx * rx + ry * ry + rz * rz;  // Eigen's squaredNorm: (x² + y²) + z²
+    return d2 < sumR * sumR && d2 > 0;
+}
+
 // A pair that does not touch has no force and no history (MODEL.md normal step 6); most
 // candidates are already clear, so write only when there is something to drop.
 HEALDEM_INLINE void dropHistory(const PairView& v, std::size_t k) {
@@ -266,16 +278,16 @@ struct Batch {
 
     // Lane l: pair k (touching), its constants and history; i and j moving as in the view's arrays
     // or, for the other thread's side of a cross pair, as in its halo slot.
-    HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, const Vector3r& rij) {
+    HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, Real x, Real y, Real z) {
         const Pair& pr = v.pairs[kk];
-        take(v, l, kk, rij, v.vel[pr.i], v.angVel[pr.i], v.vel[pr.j], v.angVel[pr.j]);
+        take(v, l, kk, x, y, z, v.vel[pr.i], v.angVel[pr.i], v.vel[pr.j], v.angVel[pr.j]);
     }
-    HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, const Vector3r& rij, const Vector3r& vi,
-                             const Vector3r& wi, const Vector3r& vj, const Vector3r& wj) {
+    HEALDEM_INLINE void take(const PairView& v, std::size_t l, std::size_t kk, Real x, Real y, Real z,
+                             const Vector3r& vi, const Vector3r& wi, const Vector3r& vj, const Vector3r& wj) {
         const Pair& pr = v.pairs[kk];
         constexpr bool velocity = Fx::normalViscosity || Fx::friction;
         k[l] = kk;
-        rx[l] = rij[0], ry[l] = rij[1], rz[l] = rij[2];
+        rx[l] = x, ry[l] = y, rz[l] = z;
         ai[l] = v.radius[pr.i], aj[l] = v.radius[pr.j];
         if (!uniform) constants(l, v.unitPhys[v.material[pr.i] * v.nMat + v.material[pr.j]]);
         if (Fx::adhesion) kci[l] = v.kc[pr.i], kcj[l] = v.kc[pr.j];
@@ -381,7 +393,7 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
     };
     std::size_t used = 0;
     for (std::size_t k = k0; k < k1; ++k) {
-        Vector3r rij;
+        Real rx, ry, rz;
         const Pair& pr = v.pairs[k];
         // A cross pair apart (j's data from its halo slot), and a plain pair staged by the take
         // that reads the view's arrays: merged into one expression, the one-thread loop kept two
@@ -389,12 +401,12 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
         if constexpr (Cross) {
             if (slot[k] >= 0) {
                 const CrossHalo& h = plan.slot(t, slot[k]);
-                if (!pairTouches(v, k, v.pos[pr.i], h.pos, rij) || !(rij.squaredNorm() > 0)) {
+                if (!laneTouches(v, k, v.pos[pr.i], h.pos, rx, ry, rz)) {
                     dropHistory(v, k);
                     continue;
                 }
                 jSide[used] = false;
-                b.take(v, used++, k, rij, v.vel[pr.i], v.angVel[pr.i], h.vel, h.angVel);
+                b.take(v, used++, k, rx, ry, rz, v.vel[pr.i], v.angVel[pr.i], h.vel, h.angVel);
                 if (used == Batch<Fx>::W) {
                     flush(used);
                     used = 0;
@@ -402,12 +414,12 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
                 continue;
             }
         }
-        if (!pairTouches(v, k, v.pos[pr.i], v.pos[pr.j], rij) || !(rij.squaredNorm() > 0)) {
+        if (!laneTouches(v, k, v.pos[pr.i], v.pos[pr.j], rx, ry, rz)) {
             dropHistory(v, k);
             continue;
         }
         if constexpr (Cross) jSide[used] = true;
-        b.take(v, used++, k, rij);
+        b.take(v, used++, k, rx, ry, rz);
         if (used == Batch<Fx>::W) {
             flush(used);
             used = 0;
@@ -438,14 +450,14 @@ void batchedMirror(const PairView& m, std::size_t e0, std::size_t e1, const std:
     };
     std::size_t used = 0;
     for (std::size_t e = e0; e < e1; ++e) {
-        Vector3r rij;
+        Real rx, ry, rz;
         const std::int32_t j = m.pairs[e].j;
         const CrossHalo& h = plan.slot(t, haloI[e]);
-        if (!pairTouches(m, e, h.pos, m.pos[j], rij) || !(rij.squaredNorm() > 0)) {
+        if (!laneTouches(m, e, h.pos, m.pos[j], rx, ry, rz)) {
             dropHistory(m, e);
             continue;
         }
-        b.take(m, used++, e, rij, h.vel, h.angVel, m.vel[j], m.angVel[j]);
+        b.take(m, used++, e, rx, ry, rz, h.vel, h.angVel, m.vel[j], m.angVel[j]);
         if (used == Batch<Fx>::W) {
             flush(used);
             used = 0;

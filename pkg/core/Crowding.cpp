@@ -15,7 +15,7 @@ namespace {
 // windows on one thread (each trial costs a window at the crowded speed), then twice as long
 // after each trial that still finds the machine crowded, at most kLastProbe.
 constexpr double kCrowded = 0.85;
-constexpr long kFirstProbe = 64, kLastProbe = 1024;
+constexpr long kFirstProbe = 256, kLastProbe = 1024;
 
 double seconds(clockid_t clock) {
     timespec ts;

@@ -35,7 +35,9 @@ HEALDEM_INLINE void storeHistory(std::vector<Real>& dm, std::vector<Vector3r>& x
 
 // Raw views of everything the pair loop reads and writes. The loop works through these locals,
 // not through the containers: Eigen's vector stores may alias any memory, which would otherwise
-// make the compiler reload every container's data pointer after each force it adds.
+// make the compiler reload every container's data pointer after each force it adds. For the same
+// reason each loop takes a copy of its own, not a reference: through a reference it reloaded the
+// view's pointers at every pair (4 % of a batched step, benchmarks/log.md 2026-12-22 (h)).
 struct PairView {
     const Pair* pairs;
     const Vector3r *pos, *vel, *angVel, *shift;  // shift: null unless periodic
@@ -196,8 +198,9 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
 // (mirrorSum): a particle's cross pairs come first in pair order, since their i belong to earlier
 // threads.
 template <class Fx, bool Cross>
-HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot,
+HEALDEM_INLINE void blockSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot,
                              ThreadPlan& plan, int t, HealPhys& phys, std::size_t& last) {
+    const PairView v = view;  // a copy of its own (PairView)
     Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();  // torques stay 0 without friction
     for (std::size_t k = k0; k < k1;) {
         const std::int32_t i = v.pairs[k].i;
@@ -229,8 +232,9 @@ HEALDEM_INLINE void blockSum(const PairView& v, std::size_t k0, std::size_t k1, 
 // (j, i): m is the view of the entries (their pairs, constants and this thread's copy of their
 // history), i's data from its halo slot haloI[e].
 template <class Fx>
-HEALDEM_INLINE void mirrorSum(const PairView& m, std::size_t e0, std::size_t e1, const std::int32_t* haloI,
+HEALDEM_INLINE void mirrorSum(const PairView& view, std::size_t e0, std::size_t e1, const std::int32_t* haloI,
                               ThreadPlan& plan, int t, HealPhys& phys, std::size_t& last) {
+    const PairView m = view;  // a copy of its own (PairView)
     Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();
     for (std::size_t e = e0; e < e1; ++e) {
         const std::int32_t j = m.pairs[e].j;
@@ -357,8 +361,9 @@ HEALDEM_INLINE void keepHistory(const PairView& v, const Batch<Fx>& b, std::size
 }
 
 template <class Fx, bool Cross>
-void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::int32_t* slot, ThreadPlan& plan,
+void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot, ThreadPlan& plan,
                 int t) {
+    const PairView v = view;  // a copy of its own (PairView)
     Batch<Fx> b(v);
     [[maybe_unused]] bool jSide[Batch<Fx>::W];  // per lane: j's side added here (Cross: not a cross pair)
     std::int32_t cur = -1;
@@ -434,8 +439,9 @@ void batchedSum(const PairView& v, std::size_t k0, std::size_t k1, const std::in
 
 // mirrorSum a batch of lanes at a time.
 template <class Fx>
-void batchedMirror(const PairView& m, std::size_t e0, std::size_t e1, const std::int32_t* haloI, ThreadPlan& plan,
+void batchedMirror(const PairView& view, std::size_t e0, std::size_t e1, const std::int32_t* haloI, ThreadPlan& plan,
                    int t) {
+    const PairView m = view;  // a copy of its own (PairView)
     Batch<Fx> b(m);
     auto flush = [&](std::size_t used) {
         b.pad(used);

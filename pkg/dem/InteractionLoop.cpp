@@ -199,7 +199,7 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
 // threads.
 template <class Fx, bool Cross>
 HEALDEM_INLINE void blockSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot,
-                             ThreadPlan& plan, int t, HealPhys& phys, std::size_t& last) {
+                             const CrossHalo* halo, HealPhys& phys, std::size_t& last) {
     const PairView v = view;  // a copy of its own (PairView)
     Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();  // torques stay 0 without friction
     for (std::size_t k = k0; k < k1;) {
@@ -209,7 +209,7 @@ HEALDEM_INLINE void blockSum(const PairView& view, std::size_t k0, std::size_t k
         for (; k < k1 && v.pairs[k].i == i; ++k) {
             const std::int32_t j = v.pairs[k].j;
             if (Cross && slot[k] >= 0) {
-                const CrossHalo& h = plan.slot(t, slot[k]);
+                const CrossHalo& h = halo[slot[k]];
                 if (!pairForce<Fx>(v, k, xi, v.vel[i], v.angVel[i], h.pos, h.vel, h.angVel, phys, last, f, ti, tj))
                     continue;
                 fi += f;
@@ -233,12 +233,12 @@ HEALDEM_INLINE void blockSum(const PairView& view, std::size_t k0, std::size_t k
 // history), i's data from its halo slot haloI[e].
 template <class Fx>
 HEALDEM_INLINE void mirrorSum(const PairView& view, std::size_t e0, std::size_t e1, const std::int32_t* haloI,
-                              ThreadPlan& plan, int t, HealPhys& phys, std::size_t& last) {
+                              const CrossHalo* halo, HealPhys& phys, std::size_t& last) {
     const PairView m = view;  // a copy of its own (PairView)
     Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();
     for (std::size_t e = e0; e < e1; ++e) {
         const std::int32_t j = m.pairs[e].j;
-        const CrossHalo& h = plan.slot(t, haloI[e]);
+        const CrossHalo& h = halo[haloI[e]];
         if (!pairForce<Fx>(m, e, h.pos, h.vel, h.angVel, m.pos[j], m.vel[j], m.angVel[j], phys, last, f, ti, tj))
             continue;
         m.force[j] -= f;
@@ -361,8 +361,8 @@ HEALDEM_INLINE void keepHistory(const PairView& v, const Batch<Fx>& b, std::size
 }
 
 template <class Fx, bool Cross>
-void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot, ThreadPlan& plan,
-                int t) {
+void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot,
+                const CrossHalo* halo) {
     const PairView v = view;  // a copy of its own (PairView)
     Batch<Fx> b(v);
     [[maybe_unused]] bool jSide[Batch<Fx>::W];  // per lane: j's side added here (Cross: not a cross pair)
@@ -405,7 +405,7 @@ void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std:
         // more values in registers and ran 2-3 % slower (benchmarks/log.md 2026-12-22).
         if constexpr (Cross) {
             if (slot[k] >= 0) {
-                const CrossHalo& h = plan.slot(t, slot[k]);
+                const CrossHalo& h = halo[slot[k]];
                 if (!laneTouches(v, k, v.pos[pr.i], h.pos, rx, ry, rz)) {
                     dropHistory(v, k);
                     continue;
@@ -439,8 +439,8 @@ void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std:
 
 // mirrorSum a batch of lanes at a time.
 template <class Fx>
-void batchedMirror(const PairView& view, std::size_t e0, std::size_t e1, const std::int32_t* haloI, ThreadPlan& plan,
-                   int t) {
+void batchedMirror(const PairView& view, std::size_t e0, std::size_t e1, const std::int32_t* haloI,
+                   const CrossHalo* halo) {
     const PairView m = view;  // a copy of its own (PairView)
     Batch<Fx> b(m);
     auto flush = [&](std::size_t used) {
@@ -458,7 +458,7 @@ void batchedMirror(const PairView& view, std::size_t e0, std::size_t e1, const s
     for (std::size_t e = e0; e < e1; ++e) {
         Real rx, ry, rz;
         const std::int32_t j = m.pairs[e].j;
-        const CrossHalo& h = plan.slot(t, haloI[e]);
+        const CrossHalo& h = halo[haloI[e]];
         if (!laneTouches(m, e, h.pos, m.pos[j], rx, ry, rz)) {
             dropHistory(m, e);
             continue;
@@ -528,23 +528,23 @@ struct WallBatch {
 // the kernel batches and `vectorised` asks for it.
 template <class Fx, bool Cross>
 HEALDEM_INLINE void sumPairs(bool vectorised, const PairView& v, std::size_t k0, std::size_t k1,
-                             const std::int32_t* slot, ThreadPlan& plan, int t) {
+                             const std::int32_t* slot, const CrossHalo* halo) {
     if constexpr (batches<Fx>) {
-        if (vectorised) return batchedSum<Fx, Cross>(v, k0, k1, slot, plan, t);
+        if (vectorised) return batchedSum<Fx, Cross>(v, k0, k1, slot, halo);
     }
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
-    blockSum<Fx, Cross>(v, k0, k1, slot, plan, t, phys, last);
+    blockSum<Fx, Cross>(v, k0, k1, slot, halo, phys, last);
 }
 template <class Fx>
 HEALDEM_INLINE void sumMirror(bool vectorised, const PairView& m, std::size_t e0, std::size_t e1,
-                              const std::int32_t* haloI, ThreadPlan& plan, int t) {
+                              const std::int32_t* haloI, const CrossHalo* halo) {
     if constexpr (batches<Fx>) {
-        if (vectorised) return batchedMirror<Fx>(m, e0, e1, haloI, plan, t);
+        if (vectorised) return batchedMirror<Fx>(m, e0, e1, haloI, halo);
     }
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
-    mirrorSum<Fx>(m, e0, e1, haloI, plan, t, phys, last);
+    mirrorSum<Fx>(m, e0, e1, haloI, halo, phys, last);
 }
 
 }  // namespace
@@ -760,7 +760,7 @@ void InteractionLoop::step(Scene& s) {
     const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_, onlyMaterial_);
     const bool batched = vectorised && !c.logSteps;  // the energy balance's records come from the scalar law
     if (team == 1) {
-        sumPairs<Fx, false>(batched, v, 0, c.size(), nullptr, plan_, 0);
+        sumPairs<Fx, false>(batched, v, 0, c.size(), nullptr, nullptr);
         wallForces<Fx>(s);
         sumWallLoads(s);
         return;
@@ -783,8 +783,8 @@ void InteractionLoop::step(Scene& s) {
     m.xi = c.tangential ? entryXi_.data() : nullptr;
     m.deltaMax = entryDeltaMax_.data();
     m.snapshot = nullptr, m.steps = nullptr;  // records are i's owner's
-    sumMirror<Fx>(batched, m, plan_.entryBegin(t), plan_.entryEnd(t), plan_.entryHaloI(), plan_, t);
-    sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_, t);
+    sumMirror<Fx>(batched, m, plan_.entryBegin(t), plan_.entryEnd(t), plan_.entryHaloI(), plan_.halo(t));
+    sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.halo(t));
     wallForces<Fx>(s);
     plan_.end(t);
     if (s.walls.empty()) {

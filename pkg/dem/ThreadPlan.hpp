@@ -72,7 +72,7 @@ public:
     void pack(int t, const Particles& p);
     template <bool velocity, bool spin>
     void pull(int t);  // the other threads' slots copied in, as they are packed
-    HEALDEM_INLINE const CrossHalo& slot(int t, std::int32_t q) const { return lanes_[t].halo[q]; }
+    const CrossHalo* halo(int t) const { return lanes_[t].halo.data(); }  // thread t's copy of every slot
     void end(int t);
     std::size_t blockBegin(int t) const { return blockPair_[t]; }
     std::size_t blockEnd(int t) const { return blockPair_[t + 1]; }

@@ -800,17 +800,23 @@ void InteractionLoop::wallForces(Scene& s) {
     const bool tang = Fx::friction && s.effects.friction;  // the general kernel may run without ξ storage
     constexpr bool velocity = Fx::normalViscosity || Fx::friction;
     const Scene::Range r = s.owned();
+    // The particles' arrays as raw pointers, as the pair loops' PairView: through the vectors the
+    // loop reloaded their data pointers after every store.
+    const Vector3r *const pos = p.pos.data(), *const vel = p.vel.data(), *const angVel = p.angVel.data();
+    const Real* const radius = p.radius.data();
+    const std::int32_t* const material = p.material.data();
+    Vector3r *const force = p.force.data(), *const torque = p.torque.data();
     // The law's force on particle i from a wall (the scalar law's order of additions: f_n n, then
     // f_t, and the torque -arm n × f_t as cross() computes it), component by component: built as
     // vectors from the lanes' scalars, GCC packed them through the stack, and the wide loads
     // stalled on the narrow stores (store forwarding, benchmarks/log.md 2026-12-22).
     auto apply = [&](std::size_t i, Real fn, Real n0, Real n1, Real n2, Real f0, Real f1, Real f2, Real arm)
         __attribute__((always_inline)) {
-        Vector3r& F = p.force[i];
+        Vector3r& F = force[i];
         F[0] += fn * n0, F[1] += fn * n1, F[2] += fn * n2;
         if (Fx::friction) {
             F[0] += f0, F[1] += f1, F[2] += f2;
-            Vector3r& T = p.torque[i];
+            Vector3r& T = torque[i];
             T[0] -= arm * (n1 * f2 - n2 * f1), T[1] -= arm * (n2 * f0 - n0 * f2), T[2] -= arm * (n0 * f1 - n1 * f0);
         }
     };
@@ -843,16 +849,16 @@ void InteractionLoop::wallForces(Scene& s) {
             const std::size_t i = static_cast<std::size_t>(*it);
             Real& load = wc.nearLoad[it - wc.near.begin()];
             load = 0;
-            const Real inside = (p.pos[i][wall.axis] - wall.position) * wall.inwardSign();
+            const Real inside = (pos[i][wall.axis] - wall.position) * wall.inwardSign();
             if (!(inside > 0)) crossed_[s.rank()] = 1;  // reported by sumWallLoads (a serial part)
-            const Real gap = inside - p.radius[i];
+            const Real gap = inside - radius[i];
             if (gap >= 0) {
                 if (log) {
                     log[i].touching = false;
                     if (tang && wc.deltaMax[i] != 0) {  // it opened now
                         const Vector3r n = wall.inwardNormal();
-                        const Vector3r vij = wall.relativeVelocity(p.vel[i] + p.radius[i] * cross(n, p.angVel[i]));
-                        log[i].released = releasedSpring(wc.xi[i], unitWallPhys_[w * nMat_ + p.material[i]].kt, n, vij, s.dt);
+                        const Vector3r vij = wall.relativeVelocity(vel[i] + radius[i] * cross(n, angVel[i]));
+                        log[i].released = releasedSpring(wc.xi[i], unitWallPhys_[w * nMat_ + material[i]].kt, n, vij, s.dt);
                     }
                 }
                 if (wc.deltaMax[i] != 0) {
@@ -862,9 +868,8 @@ void InteractionLoop::wallForces(Scene& s) {
                 continue;
             }
             ScGeom g{};
-            Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, p.pos[i], p.radius[i], p.vel[i], p.angVel[i], g);
-            const HealPhys phys =
-                scaleToContact(unitWallPhys_[w * nMat_ + p.material[i]], wallContactSize(p.radius[i]));
+            Ig2_Wall_Sphere_ScGeom::go<velocity, Fx::friction>(wall, pos[i], radius[i], vel[i], angVel[i], g);
+            const HealPhys phys = scaleToContact(unitWallPhys_[w * nMat_ + material[i]], wallContactSize(radius[i]));
             HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
             const Real kc = Fx::adhesion ? wall.kc : Real(0);
             if (batched) {

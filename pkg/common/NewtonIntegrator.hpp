@@ -32,9 +32,13 @@ public:
         const Real dt = scene.dt;
         const bool rotation = scene.effects.rotation;
         const Scene::Range r = scene.owned();
+        // Raw pointers: through the vectors each store made the loop reload their data pointers.
+        Vector3r *const pos = p.pos.data(), *const vel = p.vel.data(), *const angVel = p.angVel.data();
+        const Vector3r *const force = p.force.data(), *const torque = p.torque.data();
+        const Real *const invMass = invMass_.data(), *const invInertia = invInertia_.data();
         for (std::size_t i = r.begin; i < r.end; ++i) {
-            leapfrogTranslate(p.pos[i], p.vel[i], p.force[i], invMass_[i], dt);
-            if (rotation) leapfrogRotate(p.angVel[i], p.torque[i], invInertia_[i], dt);
+            leapfrogTranslate(pos[i], vel[i], force[i], invMass[i], dt);
+            if (rotation) leapfrogRotate(angVel[i], torque[i], invInertia[i], dt);
         }
     }
 

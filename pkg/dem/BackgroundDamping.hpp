@@ -26,9 +26,13 @@ public:
         Particles& p = scene.particles;
         const bool rotation = scene.effects.rotation && gammaBr > 0;
         const Scene::Range r = scene.owned();
+        // Raw pointers: through the vectors each store made the loop reload their data pointers.
+        Vector3r *const force = p.force.data(), *const torque = p.torque.data();
+        const Vector3r *const vel = p.vel.data(), *const angVel = p.angVel.data();
+        const Real* const radius = p.radius.data();
         for (std::size_t i = r.begin; i < r.end; ++i) {
-            p.force[i] -= gammaB * p.vel[i];
-            if (rotation) p.torque[i] -= (gammaBr * p.radius[i] * p.radius[i]) * p.angVel[i];
+            force[i] -= gammaB * vel[i];
+            if (rotation) torque[i] -= (gammaBr * radius[i] * radius[i]) * angVel[i];
         }
     }
     void save(StateWriter& w) const override;

@@ -557,9 +557,10 @@ void InteractionLoop::start(Scene& scene) {
     for (std::size_t a = 0; a < nMat_; ++a)
         for (std::size_t b = 0; b < nMat_; ++b)
             unitPhys_[a * nMat_ + b] = Ip2_HealMat_HealMat_HealPhys::go(healMat(scene, a), healMat(scene, b), 1);
-    // The pair loop takes δ* and the plastic slope of each pair from its own arrays and never
-    // needs δf: a NaN makes any reader of the loop's constants that would want it fail loudly
-    // instead of reading the value for a12 = 1.
+    // The pair loop takes δ* and the plastic slope of each pair from its own arrays (the batched
+    // loop scales these a12 = 1 values by the pair's a12) and never needs δf: a NaN makes any
+    // reader of the loop's constants that would want it fail loudly instead of reading the value
+    // for a12 = 1.
     for (HealPhys& u : unitPhys_) u.deltaF = std::numeric_limits<Real>::quiet_NaN();
     // Materials are set between runs: a run whose particles share one needs no per-pair lookup.
     const auto& mat = scene.particles.material;

@@ -166,6 +166,29 @@ def test_the_vectorised_pair_loop_gives_the_numbers_of_the_one_pair_at_a_time_lo
 
 
 @pytest.mark.parametrize("threads", [1, 2])
+def test_the_vectorised_pair_loop_gives_the_one_at_a_time_numbers_with_two_materials(threads, monkeypatch):
+    """Two materials in the packing, a third of the particles of the second (stiffer, more
+    plastic, more adhesive, less frictional): every lane stages its material pair's constants and
+    takes δ* and the plastic slope from them and its radii, the one-at-a-time loop from the pair's
+    precomputed arrays; the same numbers to the last bit."""
+    monkeypatch.setenv("HEALDEM_CROWDING", "never")
+
+    def run(vectorised):
+        s = periodic_packing(velocity=0.05, spin=20.0, damping=healdem.BackgroundDamping())
+        s.add_material(healdem.HealMat(k1=3.0, k2=7.5, kt=1.4, kc=2.5, mu=0.4, phi_f=0.08))
+        s.material[::3] = 1
+        s.threads = threads
+        s.engines[2].vectorised = vectorised
+        s.run(400)
+        return snapshot(s) | {"delta_max": s.contact_delta_max.copy(), "xi": s.contact_xi.copy()}
+
+    a, b = run(False), run(True)
+    assert_identical(a, b)
+    assert np.array_equal(a["delta_max"], b["delta_max"]) and np.array_equal(a["xi"], b["xi"])
+    assert (a["delta_max"] > 0).sum() > 1000  # the contacts were loaded
+
+
+@pytest.mark.parametrize("threads", [1, 2])
 def test_the_vectorised_wall_contacts_give_the_numbers_of_the_one_at_a_time_loop(threads, monkeypatch):
     """Six pressure walls driven onto a moving packing, adhesive (kc_wall = 20 k2) and frictional:
     the wall contacts a vector register at a time (InteractionLoop.vectorised) give the numbers of

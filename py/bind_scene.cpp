@@ -128,6 +128,7 @@ py::dict timeStepDict(const TimeStepInfo& t) {
 py::dict effectsDict(const Effects& fx) {
     py::dict d;
     d["adhesion"] = fx.adhesion;
+    d["pair_adhesion"] = fx.pairAdhesion;
     d["friction"] = fx.friction;
     d["normal_viscosity"] = fx.normalViscosity;
     d["tangential_viscosity"] = fx.tangentialViscosity;

@@ -11,7 +11,8 @@ std::string Effects::describe() const {
     auto add = [&](bool on, const char* name) {
         if (on) s += (s.empty() ? "" : " ") + std::string(name);
     };
-    add(adhesion, "adhesion");
+    add(pairAdhesion, "adhesion");
+    add(adhesion && !pairAdhesion, "wall-adhesion");
     add(friction, "friction");
     add(normalViscosity, "normal-viscosity");
     add(tangentialViscosity, "tangential-viscosity");
@@ -21,7 +22,7 @@ std::string Effects::describe() const {
 }
 
 bool Effects::covers(const Effects& o) const {
-    return (adhesion || !o.adhesion) && (friction || !o.friction) && (normalViscosity || !o.normalViscosity) &&
+    return (adhesion || !o.adhesion) && (pairAdhesion || !o.pairAdhesion) && (friction || !o.friction) && (normalViscosity || !o.normalViscosity) &&
            (tangentialViscosity || !o.tangentialViscosity) && (backgroundDamping || !o.backgroundDamping) &&
            (rotation || !o.rotation) && kcReachable >= o.kcReachable;
 }
@@ -29,6 +30,7 @@ bool Effects::covers(const Effects& o) const {
 Effects Effects::united(const Effects& o) const {
     Effects u;
     u.adhesion = adhesion || o.adhesion;
+    u.pairAdhesion = pairAdhesion || o.pairAdhesion;
     u.friction = friction || o.friction;
     u.normalViscosity = normalViscosity || o.normalViscosity;
     u.tangentialViscosity = tangentialViscosity || o.tangentialViscosity;
@@ -41,7 +43,8 @@ Effects Effects::united(const Effects& o) const {
 Effects deriveEffects(const Scene& scene) {
     Effects fx;
     for (const auto& e : scene.engines) e->declare(scene, fx);
-    fx.adhesion = fx.adhesion || fx.kcReachable > 0;
+    fx.pairAdhesion = fx.pairAdhesion || fx.kcReachable > 0;
+    fx.adhesion = fx.adhesion || fx.pairAdhesion;
     return fx;
 }
 

@@ -13,6 +13,7 @@ class Scene;
 
 struct Effects {
     bool adhesion = false;             // some particle kc > 0, wall kc > 0, or an engine raises kc
+    bool pairAdhesion = false;         // the particle pairs': some particle kc > 0, or an engine raises kc
     bool friction = false;             // some contact has μ > 0 and (kt > 0 or γt > 0)
     bool normalViscosity = false;      // some γn > 0
     bool tangentialViscosity = false;  // friction and some γt > 0
@@ -20,7 +21,8 @@ struct Effects {
     bool rotation = false;             // torques can arise: friction
     Real kcReachable = 0;              // largest kc an engine can give a particle (healing: kSH)
 
-    std::string describe() const;  // "adhesion friction ... rotation" or "none"
+    // "adhesion friction ... rotation" or "none" ("wall-adhesion" where only walls are adhesive)
+    std::string describe() const;
     bool covers(const Effects& o) const;    // every effect of o is on here (and kcReachable >= o's)
     Effects united(const Effects& o) const; // the effects of both
 };

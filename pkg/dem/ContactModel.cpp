@@ -22,7 +22,7 @@ std::vector<bool> usedMaterials(const Scene& scene) {
 void declareContactEffects(const Scene& scene, Effects& fx) {
     const Particles& p = scene.particles;
     for (std::size_t i = 0; i < p.size(); ++i)
-        if (p.kc[i] > 0) fx.adhesion = true;
+        if (p.kc[i] > 0) fx.adhesion = fx.pairAdhesion = true;
     const std::vector<bool> used = usedMaterials(scene);
     bool anyKt = false, anyMu = false, anyGammaT = false;
     for (std::size_t m = 0; m < used.size(); ++m) {

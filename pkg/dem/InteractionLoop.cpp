@@ -618,7 +618,7 @@ void InteractionLoop::recheck(Scene& scene) {
         kernelName_ = "general";
     } else {
         const int tangential = fx.friction ? 1 + fx.tangentialViscosity : 0;
-        kernel_ = kernels[fx.adhesion][fx.normalViscosity][tangential];
+        kernel_ = kernels[fx.pairAdhesion][fx.normalViscosity][tangential];
         kernelName_ = fx.describe();
     }
 }
@@ -762,7 +762,7 @@ void InteractionLoop::step(Scene& s) {
     const bool batched = vectorised && !c.logSteps;  // the energy balance's records come from the scalar law
     if (team == 1) {
         sumPairs<Fx, false>(batched, v, 0, c.size(), nullptr, nullptr);
-        wallForces<Fx>(s);
+        walls<Fx>(s);
         sumWallLoads(s);
         return;
     }
@@ -786,13 +786,24 @@ void InteractionLoop::step(Scene& s) {
     m.snapshot = nullptr, m.steps = nullptr;  // records are i's owner's
     sumMirror<Fx>(batched, m, plan_.entryBegin(t), plan_.entryEnd(t), plan_.entryHaloI(), plan_.halo(t));
     sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.halo(t));
-    wallForces<Fx>(s);
+    walls<Fx>(s);
     plan_.end(t);
     if (s.walls.empty()) {
         if (t == 0) sumWallLoads(s);  // only the box edges: nothing to wait for
     } else {
         s.serial([&] { sumWallLoads(s); });
     }
+}
+
+template <class Fx>
+void InteractionLoop::walls(Scene& s) {
+    // The wall contacts' effects are the pairs' and the walls' adhesion: adhesive walls with no
+    // adhesive particle (the preparation's x walls) take the adhesive kernel, the pairs keep theirs.
+    if constexpr (!Fx::adhesion) {
+        using Adhesive = EffectSet<true, Fx::friction, Fx::normalViscosity, Fx::tangentialViscosity>;
+        if (s.effects.adhesion) return wallForces<Adhesive>(s);
+    }
+    wallForces<Fx>(s);
 }
 
 template <class Fx>

@@ -58,6 +58,8 @@ private:
     template <class Fx>
     void step(Scene& scene);
     template <class Fx>
+    void walls(Scene& scene);  // wallForces with the wall contacts' effect set
+    template <class Fx>
     void wallForces(Scene& scene);
     void sumWallLoads(Scene& scene);
     void checkInitialOverlaps(Scene& scene) const;

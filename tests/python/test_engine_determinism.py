@@ -111,6 +111,28 @@ def test_specialised_kernels_give_the_numbers_of_the_general_one(material):
     assert_identical(snapshot(special), snapshot(general))
 
 
+def test_adhesive_walls_alone_leave_the_pairs_without_adhesion_and_give_the_general_kernels_numbers():
+    """Adhesive, frictional pressure walls (kc_wall = 100) on particles without adhesion (kc = 0),
+    as in the preparation's sintering: the pairs run a kernel without adhesion, the wall contacts
+    an adhesive one, with the general kernel's numbers to the last bit."""
+    def run(general):
+        s = lattice_in_box(5, gap=0.05, velocity=0.02, material=healdem.HealMat(kc=0.0))
+        for w in s.walls:
+            w.kc, w.mu = 100.0, 0.5
+            w.set_pressure(healdem.Schedule.cosine_ramp(0.0, 2.0, 0.0, 0.01))
+        s.engines = engines(damping=healdem.BackgroundDamping(), general=general)
+        s.run(4000)
+        return s
+
+    special, general = run(False), run(True)
+    fx = special.active_effects()
+    assert fx["adhesion"] and not fx["pair_adhesion"]
+    assert special.engines[2].kernel.startswith("wall-adhesion friction") and general.engines[2].kernel == "general"
+    assert_identical(snapshot(special), snapshot(general))
+    assert np.array_equal(special.torque, general.torque)
+    assert all(w.contacts > 0 for w in special.walls) and len(special.contact_pairs) > 0
+
+
 def test_save_and_resume_is_bit_identical(tmp_path):
     uninterrupted = dynamic(steps=400)
     first = dynamic(steps=150)

@@ -192,6 +192,7 @@ void Collider::buildNear(Scene& scene) {
             if ((refPos_[i][wall.axis] - wall.position) * wall.inwardSign() - p.radius[i] < builtSkin_)
                 wc.near.push_back(static_cast<std::int32_t>(i));
         wc.nearLoad.assign(wc.near.size(), 0);
+        wc.nearContact.assign(wc.near.size(), 0);
         nearWall_[w] = wall.position;
     }
 }

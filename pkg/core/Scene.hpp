@@ -27,7 +27,8 @@ struct WallContacts {
     std::vector<Real> deltaMax;
     std::vector<Vector3r> xi;  // empty unless the scene has friction
     std::vector<std::int32_t> near;
-    std::vector<Real> nearLoad;
+    std::vector<Real> nearLoad;    // per entry of `near`: the contact's normal force this step
+    std::vector<char> nearContact; // per entry of `near`: δmax > 0 after this step (a contact)
     std::vector<ContactStep> steps;  // per particle while contacts.logSteps (ContactStore.hpp)
 };
 

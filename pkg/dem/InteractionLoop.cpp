@@ -485,13 +485,14 @@ struct WallBatch {
     Real armI[W];
     std::size_t i[W], wall[W];
     Real* load[W];
+    char* contact[W];
 
     static B at(const Real* a) { return B::load_aligned(a); }
     static lanes::V3<B> at3(const Real* x, const Real* y, const Real* z) { return {at(x), at(y), at(z)}; }
 
-    HEALDEM_INLINE void take(std::size_t l, std::size_t w, std::size_t ii, Real* ld, const ScGeom& g,
+    HEALDEM_INLINE void take(std::size_t l, std::size_t w, std::size_t ii, Real* ld, char* c, const ScGeom& g,
                              const HealPhys& p, Real kcw, const HealHistory& h) {
-        i[l] = ii, wall[l] = w, load[l] = ld, armI[l] = g.armI;
+        i[l] = ii, wall[l] = w, load[l] = ld, contact[l] = c, armI[l] = g.armI;
         delta[l] = g.delta, dd[l] = g.deltaDot;
         nx[l] = g.normal[0], ny[l] = g.normal[1], nz[l] = g.normal[2];
         vtx[l] = g.vt[0], vty[l] = g.vt[1], vtz[l] = g.vt[2];
@@ -846,6 +847,7 @@ void InteractionLoop::wallForces(Scene& s) {
                 if (tang) wc.xi[i] = Vector3r(b.xix[l], b.xiy[l], b.xiz[l]);
                 apply(i, b.fn[l], b.nx[l], b.ny[l], b.nz[l], b.ftx[l], b.fty[l], b.ftz[l], b.armI[l]);
                 *b.load[l] = b.fn[l];
+                *b.contact[l] = b.dm[l] > 0;
             }
             used = 0;
         }
@@ -859,8 +861,14 @@ void InteractionLoop::wallForces(Scene& s) {
         const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
         for (auto it = first; it != last; ++it) {
             const std::size_t i = static_cast<std::size_t>(*it);
+            // The load and whether it is a contact, for sumWallLoads: read from these arrays of the
+            // wall's own, which thread 0 reads, not from the particles' history, which the
+            // particle's thread writes (on two threads its cache lines went back and forth at
+            // every step: benchmarks/log.md 2026-12-22 (k)).
             Real& load = wc.nearLoad[it - wc.near.begin()];
+            char& contact = wc.nearContact[it - wc.near.begin()];
             load = 0;
+            contact = 0;
             const Real inside = (pos[i][wall.axis] - wall.position) * wall.inwardSign();
             if (!(inside > 0)) crossed_[s.rank()] = 1;  // reported by sumWallLoads (a serial part)
             const Real gap = inside - radius[i];
@@ -885,7 +893,7 @@ void InteractionLoop::wallForces(Scene& s) {
             HealHistory h = loadHistory(wc.deltaMax, wc.xi, i, tang);
             const Real kc = Fx::adhesion ? wall.kc : Real(0);
             if (batched) {
-                b.take(used++, w, i, &load, g, phys, kc, h);
+                b.take(used++, w, i, &load, &contact, g, phys, kc, h);
                 if (used == WallBatch<Fx>::W) flush();
                 continue;
             }
@@ -895,6 +903,7 @@ void InteractionLoop::wallForces(Scene& s) {
             storeHistory(wc.deltaMax, wc.xi, i, tang, h);
             apply(i, lf.fn, g.normal[0], g.normal[1], g.normal[2], lf.ft[0], lf.ft[1], lf.ft[2], g.armI);
             load = lf.fn;
+            contact = h.deltaMax > 0;
         }
     }
     if (used) flush();
@@ -917,7 +926,7 @@ void InteractionLoop::sumWallLoads(Scene& s) {
         int count = 0;
         for (std::size_t k = 0; k < wc.near.size(); ++k) {
             sum += wc.nearLoad[k];
-            count += wc.deltaMax[wc.near[k]] > 0;
+            count += wc.nearContact[k];
         }
         wall.load = sum;
         wall.loadPosition = wall.position;

@@ -861,10 +861,10 @@ void InteractionLoop::wallForces(Scene& s) {
         const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
         for (auto it = first; it != last; ++it) {
             const std::size_t i = static_cast<std::size_t>(*it);
-            // The load and whether it is a contact, for sumWallLoads: read from these arrays of the
-            // wall's own, which thread 0 reads, not from the particles' history, which the
-            // particle's thread writes (on two threads its cache lines went back and forth at
-            // every step: benchmarks/log.md 2026-12-22 (k)).
+            // The load and whether it is a contact go to arrays of the wall's own, which
+            // sumWallLoads (thread 0) reads: counted from the particles' δmax instead, the
+            // history's cache lines went back and forth between the cores at every step
+            // (benchmarks/log.md 2026-12-22 (k)).
             Real& load = wc.nearLoad[it - wc.near.begin()];
             char& contact = wc.nearContact[it - wc.near.begin()];
             load = 0;

@@ -46,7 +46,9 @@ public:
     void recheck(Scene& scene) override;
     void action(Scene& scene) override {
         (this->*kernel_)(scene);
-        if (scene.rank() == 0) firstStep_ = false;  // read by thread 0 only (checkNetwork, a serial part)
+        // Read and written by thread 0 only (checkNetwork, a serial part), and written once: a store
+        // at every step would take the line holding it, and the loop's constants, from the other core.
+        if (scene.rank() == 0 && firstStep_) firstStep_ = false;
     }
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;

@@ -22,9 +22,9 @@ std::string Effects::describe() const {
 }
 
 bool Effects::covers(const Effects& o) const {
-    return (adhesion || !o.adhesion) && (pairAdhesion || !o.pairAdhesion) && (friction || !o.friction) && (normalViscosity || !o.normalViscosity) &&
-           (tangentialViscosity || !o.tangentialViscosity) && (backgroundDamping || !o.backgroundDamping) &&
-           (rotation || !o.rotation) && kcReachable >= o.kcReachable;
+    return (adhesion || !o.adhesion) && (pairAdhesion || !o.pairAdhesion) && (friction || !o.friction) &&
+           (normalViscosity || !o.normalViscosity) && (tangentialViscosity || !o.tangentialViscosity) &&
+           (backgroundDamping || !o.backgroundDamping) && (rotation || !o.rotation) && kcReachable >= o.kcReachable;
 }
 
 Effects Effects::united(const Effects& o) const {

@@ -66,6 +66,8 @@ HEALDEM_INLINE bool pairTouches(const PairView& v, std::size_t k, const Vector3r
 
 // pairTouches for the batched loops, in components (the same operations; as a Vector3r, r_ij went
 // through the stack on its way into the lanes), and false also for coincident centres (no normal).
+// Not one function for both: built on this one, pairTouches made the one-at-a-time loops 4-16 %
+// slower (benchmarks/log.md 2026-12-22 (k)).
 HEALDEM_INLINE bool laneTouches(const PairView& v, std::size_t k, const Vector3r& xi, const Vector3r& xj, Real& rx,
                                 Real& ry, Real& rz) {
     const Pair& pr = v.pairs[k];

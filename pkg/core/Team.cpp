@@ -4,6 +4,8 @@
 
 #include <mutex>
 
+#include "Await.hpp"
+
 namespace healdem {
 
 void Team::run(int threads, const std::function<void(int)>& started, const std::function<void(int)>& body) {
@@ -63,7 +65,20 @@ void Team::barrier() const {
 }
 
 void Team::allBarrier() const {
-#pragma omp barrier
+    // A counting barrier: OpenMP's took 1.3 µs on the 2-core VM, this one 0.4 (a step between
+    // walls meets up to seven times; benchmarks/log.md 2026-12-22 (l)). The last thread to
+    // arrive resets the count, then opens the barrier: the others see the count at 0 before they
+    // arrive at the next one. Release and acquire order every write before the barrier before
+    // every read after it.
+    const std::uint64_t open = passed_.load(std::memory_order_acquire);
+    if (arrived_.fetch_add(1, std::memory_order_acq_rel) == threads_ - 1) {
+        arrived_.store(0, std::memory_order_relaxed);
+        passed_.store(open + 1, std::memory_order_release);
+        return;
+    }
+    std::uint64_t seen = open;
+    double waited = 0;
+    awaitPublished(passed_, open + 1, seen, waited);
 }
 
 bool Team::serial(const std::function<void()>& fn) {

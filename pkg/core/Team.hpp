@@ -12,6 +12,8 @@
 // OMP_THREAD_LIMIT). Code that the threads of a larger team share outside serial() must not
 // throw: a thread leaving it early would leave the others waiting at a barrier it never reaches.
 #pragma once
+#include <atomic>
+#include <cstdint>
 #include <exception>
 #include <functional>
 
@@ -46,6 +48,10 @@ private:
     void guarded(int me, const std::function<void(int)>& body);
     void allBarrier() const;  // of all the region's threads
     int threads_ = 1;         // the region's threads
+    // The barrier: threads arrived at the open one, and barriers passed (the last to arrive
+    // opens the next), on cache lines of their own.
+    alignas(64) mutable std::atomic<int> arrived_{0};
+    alignas(64) mutable std::atomic<std::uint64_t> passed_{0};
     int size_ = 1;
     Crowding crowding_;
     bool halted_ = false;

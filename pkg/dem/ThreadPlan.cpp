@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <thread>
 
 #include <omp.h>
 
@@ -13,31 +12,11 @@ namespace healdem {
 namespace {
 // Tuning (doc/performance.md "Two threads"): the shares are checked against the measured speeds
 // every kRebalanceEvery steps; a particle weighs the pairs it is i of plus kMirrorWeight per
-// cross entry it is j of (computing it again from the halo); a waiting thread spins kSpins pause
-// instructions before it yields the core at every look.
+// cross entry it is j of (computing it again from the halo).
 constexpr std::uint64_t kRebalanceEvery = 256;
 constexpr double kMirrorWeight = 1.0;
-constexpr int kSpins = 2000;
 constexpr std::uint64_t kLastGeneration = (std::uint64_t(1) << 32) - 1;
 }  // namespace
-
-void awaitPublished(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen,
-                    double& waited) {
-    seen = published.load(std::memory_order_acquire);
-    if (seen >= need) return;
-    const double t0 = omp_get_wtime();
-    for (int spins = 0; seen < need; ++spins) {
-        if (spins < kSpins) {
-#if defined(__x86_64__) || defined(__i386__)
-            __builtin_ia32_pause();
-#endif
-        } else {
-            std::this_thread::yield();
-        }
-        seen = published.load(std::memory_order_acquire);
-    }
-    waited += omp_get_wtime() - t0;
-}
 
 bool ThreadPlan::stale(const Scene& s, std::uint64_t pairVersion) const {
     return version_ != pairVersion || !holds(s);

@@ -19,6 +19,7 @@
 #include <memory>
 #include <vector>
 
+#include "../core/Await.hpp"
 #include "../core/ContactStore.hpp"
 #include "../core/Math.hpp"
 #include "../core/Particles.hpp"
@@ -34,13 +35,6 @@ struct CrossHalo {
 struct alignas(64) HaloProgress {
     std::atomic<std::uint64_t> packed{0};
 };
-
-// Wait until `published` reaches `need` (seen: the last value read, which spares the other core's
-// cache line); the seconds waited are added to `waited`. Spins a bounded while, then yields the
-// core (doc/performance.md "Tuning constants"). Only pull waits, before the pair loops: a call
-// inside them would make them spill and reload their vector registers.
-void awaitPublished(const std::atomic<std::uint64_t>& published, std::uint64_t need, std::uint64_t& seen,
-                    double& waited);
 
 class ThreadPlan {
 public:
@@ -71,7 +65,10 @@ public:
     template <bool velocity, bool spin>
     void pack(int t, const Particles& p);
     template <bool velocity, bool spin>
-    void pull(int t);  // the other threads' slots copied in, as they are packed
+    // The other threads' slots copied in, as they are packed. Only pull waits (awaitPublished),
+    // before the pair loops: a call inside them would make them spill and reload their vector
+    // registers.
+    void pull(int t);
     const CrossHalo* halo(int t) const { return lanes_[t].halo.data(); }  // thread t's copy of every slot
     void end(int t);
     std::size_t blockBegin(int t) const { return blockPair_[t]; }

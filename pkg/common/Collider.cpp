@@ -153,7 +153,9 @@ void Collider::action(Scene& scene) {
     ++me.since;
     me.tick ^= 1;
     const Scene::Range r = scene.owned();
-    me.seen[me.tick] = watch(scene, r.begin, r.end);
+    Watch& mine = me.seen[me.tick];
+    mine = watch(scene, r.begin, r.end);
+    mine.crossed = crossed(scene, r.begin, r.end);
     scene.barrier();
     Watch all;
     for (int t = 0; t < scene.team(); ++t) {
@@ -161,12 +163,15 @@ void Collider::action(Scene& scene) {
         all.moved2 = std::max(all.moved2, w.moved2);
         all.speed2 = std::max(all.speed2, w.speed2);
         all.sum += w.sum;
+        all.crossed |= w.crossed;
     }
     const Real halfSkin2 = builtSkin_ * builtSkin_ / 4;
     const bool stale = all.moved2 > halfSkin2;
-    // Unstable: a non-finite position, or a particle that moved more than half the skin in the
-    // last step (|v| Δt > skin/2).
-    if (!std::isfinite(all.sum) || all.speed2 * scene.dt * scene.dt > halfSkin2) {
+    // Unstable: a non-finite position, a particle that moved more than half the skin in the last
+    // step (|v| Δt > skin/2), or a centre on or beyond a wall. The walls' Verlet lists hold every
+    // particle that can have reached a wall unless this check rebuilds them: buildNear then looks
+    // again.
+    if (!std::isfinite(all.sum) || all.speed2 * scene.dt * scene.dt > halfSkin2 || all.crossed) {
         scene.serial([&] { reportUnstable(scene); });
         return;
     }
@@ -195,6 +200,23 @@ void Collider::buildNear(Scene& scene) {
         wc.nearContact.assign(wc.near.size(), 0);
         nearWall_[w] = wall.position;
     }
+    if (crossed(scene, 0, p.size())) reportUnstable(scene);
+}
+
+bool Collider::crossed(const Scene& scene, std::size_t begin, std::size_t end) const {
+    // Thread-owned parts of the walls' Verlet lists (ascending): [begin, end) of each.
+    const Vector3r* pos = scene.particles.pos.data();
+    for (std::size_t w = 0; w < scene.walls.size(); ++w) {
+        const Wall& wall = scene.walls[w];
+        const std::vector<std::int32_t>& near = scene.wallContacts[w].near;
+        const auto first = std::lower_bound(near.begin(), near.end(), static_cast<std::int32_t>(begin));
+        const auto last = std::lower_bound(first, near.end(), static_cast<std::int32_t>(end));
+        const int axis = wall.axis;
+        const Real at = wall.position, sign = wall.inwardSign();
+        for (auto it = first; it != last; ++it)
+            if (!((pos[*it][axis] - at) * sign > 0)) return true;
+    }
+    return false;
 }
 
 Collider::Watch Collider::watch(const Scene& scene, std::size_t begin, std::size_t end) const {

@@ -7,10 +7,10 @@
 // The displacement check, which reads every position every step, also watches the run: a
 // non-finite position or a particle that moved more than half the skin in one step (|v| Δt >
 // skin/2, about δ*: no contact is resolved at that speed) stops it at once (Scene::unstable),
-// before the step's forces are computed from it. (A centre beyond a wall is found by the
-// InteractionLoop on the wall's Verlet list, which holds every particle that can reach it.) Non-finite forces and
-// velocities reach the positions within the step they arise (leapfrog), so they are caught at
-// the next step.
+// before the step's forces are computed from it; so does a centre on or beyond a wall, looked for
+// on the walls' Verlet lists, which hold every particle that can reach a wall (buildNear). Non-finite
+// forces and velocities reach the positions within the step they arise (leapfrog), so they are
+// caught at the next step.
 #pragma once
 #include <array>
 #include <vector>
@@ -51,17 +51,21 @@ public:
     // Each wall's Verlet list (WallContacts::near): the particles whose centre at the last build
     // was less than a_i + skin from the wall as it stands now. It holds every particle that can
     // touch the wall while no particle has moved more than skin/2 since the build and the wall no
-    // more than skin/2 since this list: the wall's load and contacts come from it alone.
+    // more than skin/2 since this list: the wall's load and contacts come from it alone. A centre
+    // on or beyond a wall stops the run here (Scene::unstable).
     void buildNear(Scene& scene);
 
 private:
     // What a thread's particles did: the largest squared displacement since the last build, the
     // sum of all of them (non-finite once any position is) and the largest squared speed (the
-    // last step moved each particle by vel Δt).
+    // last step moved each particle by vel Δt), and whether one of them on a wall's Verlet list
+    // has its centre on or beyond that wall.
     struct Watch {
         Real moved2 = 0, sum = 0, speed2 = 0;
+        bool crossed = false;
     };
     Watch watch(const Scene& scene, std::size_t begin, std::size_t end) const;
+    bool crossed(const Scene& scene, std::size_t begin, std::size_t end) const;
     bool needsRebuild(const Scene& scene) const;
     [[noreturn]] void reportUnstable(const Scene& scene) const;
 

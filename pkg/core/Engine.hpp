@@ -47,7 +47,7 @@ public:
     // engine's action is called on every thread and works on the particles that thread owns
     // (Scene::owned), synchronising with Scene::barrier / Scene::serial; it must not throw (its
     // checks belong in start(), its failures in a Scene::serial part), and it must not read
-    // scene.time, scene.step or the walls' loads (updated on thread 0 without a barrier). Any
+    // scene.time, scene.step or the walls' loads (updated on one thread without a barrier). Any
     // other engine runs on one thread between barriers.
     virtual bool shared() const { return false; }
     // The columns this engine gives a Recorder that asks for them (Recorder(energy=True): the

@@ -571,7 +571,12 @@ void InteractionLoop::start(Scene& scene) {
                         ? mat[0]
                         : -1;
     refreshPairConstants(scene);
-    crossed_.assign(scene.threads, 0);
+    relay_ = std::make_unique<WallRelay[]>(scene.threads);
+    for (int t = 0; t < scene.threads; ++t)
+        for (int b = 0; b < 2; ++b) {
+            relay_[t].sum[b].assign(scene.walls.size(), 0);
+            relay_[t].count[b].assign(scene.walls.size(), 0);
+        }
     plan_.invalidate();  // the run starts with equal shares (Scene::run)
     recheck(scene);
     if (scene.placedByHand()) checkInitialOverlaps(scene);
@@ -791,11 +796,7 @@ void InteractionLoop::step(Scene& s) {
     sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.halo(t));
     walls<Fx>(s);
     plan_.end(t);
-    if (s.walls.empty()) {
-        if (t == 0) sumWallLoads(s);  // only the box edges: nothing to wait for
-    } else {
-        s.serial([&] { sumWallLoads(s); });
-    }
+    sumWallLoads(s);
 }
 
 template <class Fx>
@@ -863,16 +864,16 @@ void InteractionLoop::wallForces(Scene& s) {
         const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
         for (auto it = first; it != last; ++it) {
             const std::size_t i = static_cast<std::size_t>(*it);
-            // The load and whether it is a contact go to arrays of the wall's own, which
-            // sumWallLoads (thread 0) reads: counted from the particles' δmax instead, the
-            // history's cache lines went back and forth between the cores at every step
-            // (benchmarks/log.md 2026-12-22 (k)).
+            // The load and whether it is a contact go to arrays of the wall's own, which only
+            // this thread reads (sumWallLoads): counted from the particles' δmax, or summed by one
+            // thread, their cache lines went back and forth between the cores at every step
+            // (benchmarks/log.md 2026-12-22 (k), (m)). A centre on or beyond the wall has stopped
+            // the run before (Collider::action).
             Real& load = wc.nearLoad[it - wc.near.begin()];
             char& contact = wc.nearContact[it - wc.near.begin()];
             load = 0;
             contact = 0;
             const Real inside = (pos[i][wall.axis] - wall.position) * wall.inwardSign();
-            if (!(inside > 0)) crossed_[s.rank()] = 1;  // reported by sumWallLoads (a serial part)
             const Real gap = inside - radius[i];
             if (gap >= 0) {
                 if (log) {
@@ -911,28 +912,59 @@ void InteractionLoop::wallForces(Scene& s) {
     if (used) flush();
 }
 
+void InteractionLoop::teamChanged(Scene& s) {
+    // Thread 0 stepped alone, or the others stop: they all go on from its count.
+    for (int t = 1; t < s.threads; ++t) {
+        relay_[t].step = relay_[0].step;
+        relay_[t].published.store(relay_[0].step, std::memory_order_relaxed);
+    }
+}
+
 void InteractionLoop::sumWallLoads(Scene& s) {
-    for (char& c : crossed_)
-        if (c) {
-            c = 0;
-            std::size_t i;
-            std::string what;
-            if (s.findUnstable(i, what)) s.unstable(i, what);
-        }
+    const int t = s.rank(), team = s.team();
+    if (s.walls.empty()) {  // only the box edges
+        if (t == 0)
+            for (int a = 0; a < 3; ++a) s.boxAtForces[a] = s.boxLength(a);
+        return;
+    }
     // Loads in particle order over each wall's Verlet list (deterministic: the particles off the
-    // list touch nothing), areas from the current box.
+    // list touch nothing), the threads' parts in turn: the additions of one thread, in its order.
+    WallRelay& me = relay_[t];
+    const std::uint64_t step = ++me.step;
+    const int slot = static_cast<int>(step & 1);
+    const WallRelay* before = nullptr;
+    if (t > 0) {
+        before = &relay_[t - 1];
+        std::uint64_t seen = 0;
+        double waited = 0;
+        awaitPublished(before->published, step, seen, waited);
+    }
+    const Scene::Range r = s.owned();
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
-        Wall& wall = s.walls[w];
         const WallContacts& wc = s.wallContacts[w];
-        Real sum = 0;
-        int count = 0;
-        for (std::size_t k = 0; k < wc.near.size(); ++k) {
+        const auto first = std::lower_bound(wc.near.begin(), wc.near.end(), static_cast<std::int32_t>(r.begin));
+        const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
+        Real sum = before ? before->sum[slot][w] : 0;
+        int count = before ? before->count[slot][w] : 0;
+        for (auto k = static_cast<std::size_t>(first - wc.near.begin()), e = static_cast<std::size_t>(last - wc.near.begin());
+             k < e; ++k) {
             sum += wc.nearLoad[k];
             count += wc.nearContact[k];
         }
-        wall.load = sum;
+        me.sum[slot][w] = sum;
+        me.count[slot][w] = count;
+    }
+    if (t + 1 < team) {
+        me.published.store(step, std::memory_order_release);
+        return;
+    }
+    // The last thread: the walls' loads, areas from the current box. Read in serial parts only
+    // (the WallController, a Recorder, Python), after a barrier.
+    for (std::size_t w = 0; w < s.walls.size(); ++w) {
+        Wall& wall = s.walls[w];
+        wall.load = me.sum[slot][w];
         wall.loadPosition = wall.position;
-        wall.contacts = count;
+        wall.contacts = me.count[slot][w];
         wall.area = s.boxLength((wall.axis + 1) % 3) * s.boxLength((wall.axis + 2) % 3);
     }
     for (int a = 0; a < 3; ++a) s.boxAtForces[a] = s.boxLength(a);

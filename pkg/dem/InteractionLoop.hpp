@@ -7,6 +7,8 @@
 // the run's spatial order), whatever the thread count, and wall loads in particle order. One
 // thread scatters in pair order; several share the pairs as ThreadPlan.hpp describes.
 #pragma once
+#include <atomic>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -44,6 +46,7 @@ public:
     void start(Scene& scene) override;
     // The wall constants (μ_wall may have changed) and the kernel of the scene's effect set.
     void recheck(Scene& scene) override;
+    void teamChanged(Scene& scene) override;  // the wall relay's step counts: thread 0's
     void action(Scene& scene) override {
         (this->*kernel_)(scene);
         // Read and written by thread 0 only (checkNetwork, a serial part), and written once: a store
@@ -63,7 +66,7 @@ private:
     void walls(Scene& scene);  // wallForces with the wall contacts' effect set
     template <class Fx>
     void wallForces(Scene& scene);
-    void sumWallLoads(Scene& scene);
+    void sumWallLoads(Scene& scene);  // on every thread, after its wall contacts
     void checkInitialOverlaps(Scene& scene) const;
     // A new contact list: dt against the network's bound (NetworkBound.hpp) unless force_dt;
     // refuses the run's first step (std::invalid_argument), stops a later one (UnstableRunError).
@@ -95,7 +98,17 @@ private:
     std::vector<Real> entryDeltaMax_, entryDeltaStar_, entrySlope_;
     std::vector<Vector3r> entryXi_, entryShift_;
     std::uint64_t mirrored_ = 0;
-    std::vector<char> crossed_;        // per thread: a centre on or beyond a wall this step
+    // The walls' loads, summed in particle order across the threads without a serial part
+    // (sumWallLoads): thread t adds its part of each wall's Verlet list to the running sums that
+    // thread t - 1 published for the step, and the last thread sets the walls' loads. Two slots,
+    // alternating by step: a thread a step ahead never overwrites what the next still reads.
+    struct alignas(64) WallRelay {
+        std::atomic<std::uint64_t> published{0};  // the last step whose sums this thread has set
+        std::uint64_t step = 0;                   // this thread's steps in the run
+        std::vector<Real> sum[2];                 // per wall: the loads up to this thread's last entry
+        std::vector<int> count[2];                // and the contacts
+    };
+    std::unique_ptr<WallRelay[]> relay_;
 };
 
 }  // namespace healdem

@@ -69,6 +69,18 @@ def test_walls_and_recorders_give_the_same_numbers_on_every_thread_count():
             assert np.array_equal(t1[key], t[key]), key
 
 
+def test_wall_loads_are_the_same_when_the_team_drops_to_one_thread(monkeypatch):
+    """The walls' loads are summed by the threads in turn (each from the running sums of the one
+    before): a team that drops to one thread at its first window (HEALDEM_CROWDING=always) goes on
+    summing alone and gives the numbers of one thread."""
+    one, _ = walled(1)
+    monkeypatch.setenv("HEALDEM_CROWDING", "always")
+    crowded, _ = walled(2)
+    assert crowded.crowded_drops >= 1
+    assert_identical(snapshot(one), snapshot(crowded))
+    assert [(w.load, w.contacts) for w in one.walls] == [(w.load, w.contacts) for w in crowded.walls]
+
+
 def test_an_error_in_a_callback_ends_a_threaded_run_cleanly():
     s = periodic_packing(velocity=0.05)
     s.threads = 2

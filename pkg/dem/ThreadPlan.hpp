@@ -64,10 +64,10 @@ public:
     void begin(int t);
     template <bool velocity, bool spin>
     void pack(int t, const Particles& p);
-    template <bool velocity, bool spin>
     // The other threads' slots copied in, as they are packed. Only pull waits (awaitPublished),
     // before the pair loops: a call inside them would make them spill and reload their vector
     // registers.
+    template <bool velocity, bool spin>
     void pull(int t);
     const CrossHalo* halo(int t) const { return lanes_[t].halo.data(); }  // thread t's copy of every slot
     void end(int t);

@@ -220,9 +220,15 @@ def _status(folder, **status):
 def _job(kind, folder, *args, checkpoint_s=300):
     """One job, never raising: prepare a tablet or run a compression; returns its status."""
     global _busy
-    _busy = True
+    if _stopping:
+        os._exit(130)  # a stop landed as the last job ended: not the next one
     started = time.monotonic()
     try:
+        # Busy inside the try: a stop that lands once the job is busy interrupts it here (its run
+        # saved, its status written). One that landed just before, outside the try, escaped the
+        # job, and the worker started the next queued run, which the sweep killed a minute later
+        # with its status "running" (a possible cause of one such status seen in the tests).
+        _busy = True
         if kind == "prepare":
             _tablet.prepare(folder, progress=False, checkpoint_s=checkpoint_s, **args[0])
             return {"status": "done", "wall_clock_s": time.monotonic() - started}

@@ -32,6 +32,7 @@ void HealingEngine::start(Scene& scene) {
     }
     // The first sweep falls on the first step of the first run.
     request(scene, sinceSweep < 0 || sinceSweep + 1 >= interval(scene));
+    counts_.assign(scene.threads, Count{sinceSweep});
 }
 
 void HealingEngine::request(Scene& scene, bool next) {
@@ -42,13 +43,19 @@ void HealingEngine::request(Scene& scene, bool next) {
 
 void HealingEngine::action(Scene& scene) {
     if (preemptive) return;
-    if (!scene.contacts.snapshot.empty()) {
-        sweep(scene);
-        sinceSweep = 0;
-    } else {
-        ++sinceSweep;
-    }
-    request(scene, sinceSweep + 1 >= interval(scene));
+    // Every thread decides alike: from its own count and whether the snapshot was asked for,
+    // which only serial parts change. A step that neither sweeps nor asks for the next step's
+    // snapshot has nothing to do (the snapshot stays empty).
+    long& since = counts_[scene.rank()].since;
+    const bool due = !scene.contacts.snapshot.empty();
+    since = due ? 0 : since + 1;
+    const bool next = since + 1 >= interval(scene);
+    if (due || next)
+        scene.serial([&] {
+            if (due) sweep(scene);
+            request(scene, next);
+        });
+    if (scene.rank() == 0) sinceSweep = since;  // read between runs only (a state file, Python)
 }
 
 void HealingEngine::sweep(Scene& scene) {

@@ -9,8 +9,9 @@
 // (δmax and ξ untouched); the harmonic mean acts on existing contacts at the next step. Wall
 // contacts never heal. Pre-emptive ("global") healing: every particle starts with kc = kSH.
 //
-// It runs on one thread between the step's barriers; a step without a sweep costs it a counter.
-// The sweeps fall every K = ceil(τD/Δt) steps (so τD is honoured in simulated time to within one
+// A shared engine: every thread counts the steps alike, and only a step that sweeps or asks for
+// the next step's snapshot meets the others (a serial part); any other costs a counter, not a
+// meeting of the threads. The sweeps fall every K = ceil(τD/Δt) steps (so τD is honoured in simulated time to within one
 // step, and the schedule, kept in the state file, is the same for any thread count and across a
 // save and resume).
 #pragma once
@@ -40,7 +41,11 @@ public:
     // The adhesion it can reach (kSH), and normal viscosity: the kernels compute δ̇, which the
     // detection needs, only with it (with γn = 0 the force is the same).
     void declare(const Scene& scene, Effects& fx) const override;
+    bool shared() const override { return true; }
     void start(Scene& scene) override;
+    void teamChanged(Scene&) override {
+        for (Count& c : counts_) c = counts_[0];
+    }
     void action(Scene& scene) override;
     void save(StateWriter& w) const override;
     void load(StateReader& r) override;
@@ -54,6 +59,11 @@ public:
 private:
     void sweep(Scene& scene);
     void request(Scene& scene, bool next);  // the law's values for the next step, or not
+    // Per thread: sinceSweep as that thread counts it in a run (thread 0's is kept in the field).
+    struct alignas(64) Count {
+        long since = -1;
+    };
+    std::vector<Count> counts_;
 };
 
 // Healed fractions of the touching particle-particle contacts: with at least one healed partner

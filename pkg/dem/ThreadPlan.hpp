@@ -18,6 +18,9 @@
 #include <cstdint>
 #include <memory>
 #include <vector>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 #include "../core/Await.hpp"
 #include "../core/ContactStore.hpp"
@@ -64,9 +67,11 @@ public:
     void begin(int t);
     template <bool velocity, bool spin>
     void pack(int t, const Particles& p);
-    // The other threads' slots copied in, as they are packed. Only pull waits (awaitPublished),
-    // before the pair loops: a call inside them would make them spill and reload their vector
-    // registers.
+    // The other threads' slots copied in, as they are packed, then their cache lines given back
+    // (flushed: the owner's next pack writes them without taking them from this core, 2 µs a
+    // step less on the 2-core VM, benchmarks/log.md 2026-12-22 (p)). Only pull waits
+    // (awaitPublished), before the pair loops: a call inside them would make them spill and
+    // reload their vector registers.
     template <bool velocity, bool spin>
     void pull(int t);
     const CrossHalo* halo(int t) const { return lanes_[t].halo.data(); }  // thread t's copy of every slot
@@ -123,6 +128,24 @@ private:
     void split(Scene& s);  // the shares (Scene::share) after the pairs and fraction_
 };
 
+// Flushes the cache lines of [from, to) out of this core's caches (a hint: nothing changes but
+// where the lines are; without CLFLUSHOPT, CLFLUSH, which orders more, off x86 nothing).
+inline void giveBack(const CrossHalo* from, const CrossHalo* to) {
+#if defined(__x86_64__) || defined(__i386__)
+    const std::uintptr_t line = 64;
+    for (std::uintptr_t a = reinterpret_cast<std::uintptr_t>(from) & ~(line - 1); a < reinterpret_cast<std::uintptr_t>(to);
+         a += line) {
+#if defined(__CLFLUSHOPT__)
+        _mm_clflushopt(reinterpret_cast<void*>(a));
+#else
+        _mm_clflush(reinterpret_cast<const void*>(a));
+#endif
+    }
+#else
+    (void)from, (void)to;
+#endif
+}
+
 template <bool velocity, bool spin>
 void ThreadPlan::pack(int t, const Particles& p) {
     // In order, published every 16 slots: another thread starts on a slot as soon as it is packed.
@@ -151,11 +174,13 @@ void ThreadPlan::pull(int t) {
             const std::size_t upTo = std::min(end, (q | 15) + 1);
             const std::uint64_t need = gen << 32 | upTo;
             if (l.seen[u] < need) awaitPublished(progress_[u].packed, need, l.seen[u], l.waited);
+            const std::size_t first = q;
             for (; q < upTo; ++q) {
                 l.halo[q].pos = halo_[q].pos;
                 if (velocity) l.halo[q].vel = halo_[q].vel;
                 if (spin) l.halo[q].angVel = halo_[q].angVel;
             }
+            giveBack(&halo_[first], &halo_[q]);
         }
     }
 }

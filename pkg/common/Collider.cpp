@@ -208,13 +208,13 @@ bool Collider::crossed(const Scene& scene, std::size_t begin, std::size_t end) c
     const Vector3r* pos = scene.particles.pos.data();
     for (std::size_t w = 0; w < scene.walls.size(); ++w) {
         const Wall& wall = scene.walls[w];
-        const std::vector<std::int32_t>& near = scene.wallContacts[w].near;
-        const auto first = std::lower_bound(near.begin(), near.end(), static_cast<std::int32_t>(begin));
-        const auto last = std::lower_bound(first, near.end(), static_cast<std::int32_t>(end));
+        const WallContacts& wc = scene.wallContacts[w];
+        std::size_t first, last;
+        wc.nearPart(begin, end, first, last);
         const int axis = wall.axis;
         const Real at = wall.position, sign = wall.inwardSign();
-        for (auto it = first; it != last; ++it)
-            if (!((pos[*it][axis] - at) * sign > 0)) return true;
+        for (std::size_t k = first; k < last; ++k)
+            if (!((pos[wc.near[k]][axis] - at) * sign > 0)) return true;
     }
     return false;
 }

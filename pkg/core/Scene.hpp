@@ -1,6 +1,7 @@
 // Scene: particles, materials, walls, the optional periodic cell, the contact store and the
 // engine list; `run` executes the engine list step after step in C++.
 #pragma once
+#include <algorithm>
 #include <cstdint>
 #include <exception>
 #include <functional>
@@ -30,6 +31,13 @@ struct WallContacts {
     std::vector<Real> nearLoad;    // per entry of `near`: the contact's normal force this step
     std::vector<char> nearContact; // per entry of `near`: δmax > 0 after this step (a contact)
     std::vector<ContactStep> steps;  // per particle while contacts.logSteps (ContactStore.hpp)
+
+    // The entries [first, last) of `near` whose particles are in [begin, end) (a thread's share).
+    void nearPart(std::size_t begin, std::size_t end, std::size_t& first, std::size_t& last) const {
+        const auto b = std::lower_bound(near.begin(), near.end(), static_cast<std::int32_t>(begin));
+        first = static_cast<std::size_t>(b - near.begin());
+        last = static_cast<std::size_t>(std::lower_bound(b, near.end(), static_cast<std::int32_t>(end)) - near.begin());
+    }
 };
 
 struct PeriodicCell {

@@ -860,17 +860,17 @@ void InteractionLoop::wallForces(Scene& s) {
         WallContacts& wc = s.wallContacts[w];
         ContactStep* log = s.contacts.logSteps ? wc.steps.data() : nullptr;
         // The wall's Verlet list (Collider::buildNear), ascending: this thread's part of it.
-        const auto first = std::lower_bound(wc.near.begin(), wc.near.end(), static_cast<std::int32_t>(r.begin));
-        const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
-        for (auto it = first; it != last; ++it) {
-            const std::size_t i = static_cast<std::size_t>(*it);
+        std::size_t first, last;
+        wc.nearPart(r.begin, r.end, first, last);
+        for (std::size_t k = first; k < last; ++k) {
+            const std::size_t i = static_cast<std::size_t>(wc.near[k]);
             // The load and whether it is a contact go to arrays of the wall's own, which only
             // this thread reads (sumWallLoads): counted from the particles' δmax, or summed by one
             // thread, their cache lines went back and forth between the cores at every step
             // (benchmarks/log.md 2026-12-22 (k), (m)). A centre on or beyond the wall has stopped
             // the run before (Collider::action).
-            Real& load = wc.nearLoad[it - wc.near.begin()];
-            char& contact = wc.nearContact[it - wc.near.begin()];
+            Real& load = wc.nearLoad[k];
+            char& contact = wc.nearContact[k];
             load = 0;
             contact = 0;
             const Real inside = (pos[i][wall.axis] - wall.position) * wall.inwardSign();
@@ -942,12 +942,11 @@ void InteractionLoop::sumWallLoads(Scene& s) {
     const Scene::Range r = s.owned();
     for (std::size_t w = 0; w < s.walls.size(); ++w) {
         const WallContacts& wc = s.wallContacts[w];
-        const auto first = std::lower_bound(wc.near.begin(), wc.near.end(), static_cast<std::int32_t>(r.begin));
-        const auto last = std::lower_bound(first, wc.near.end(), static_cast<std::int32_t>(r.end));
+        std::size_t first, last;
+        wc.nearPart(r.begin, r.end, first, last);
         Real sum = before ? before->sum[slot][w] : 0;
         int count = before ? before->count[slot][w] : 0;
-        for (auto k = static_cast<std::size_t>(first - wc.near.begin()), e = static_cast<std::size_t>(last - wc.near.begin());
-             k < e; ++k) {
+        for (std::size_t k = first; k < last; ++k) {
             sum += wc.nearLoad[k];
             count += wc.nearContact[k];
         }

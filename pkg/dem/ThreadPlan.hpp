@@ -174,14 +174,15 @@ void ThreadPlan::pull(int t) {
             const std::size_t upTo = std::min(end, (q | 15) + 1);
             const std::uint64_t need = gen << 32 | upTo;
             if (l.seen[u] < need) awaitPublished(progress_[u].packed, need, l.seen[u], l.waited);
-            const std::size_t first = q;
             for (; q < upTo; ++q) {
                 l.halo[q].pos = halo_[q].pos;
                 if (velocity) l.halo[q].vel = halo_[q].vel;
                 if (spin) l.halo[q].angVel = halo_[q].angVel;
             }
-            giveBack(&halo_[first], &halo_[q]);
         }
+        // Once u's slots are all copied: a line flushed at the end of each group of 16 could
+        // still hold slots of the next group, which u may not have written yet.
+        giveBack(halo_.data() + haloFirst_[u], halo_.data() + haloFirst_[u + 1]);
     }
 }
 

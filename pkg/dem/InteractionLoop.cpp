@@ -193,25 +193,33 @@ PairView makeView(Scene& s, const std::vector<Real>& deltaStar, const std::vecto
                     onlyMaterial >= 0 ? &unitPhys[onlyMaterial * (nMat + 1)] : nullptr, nMat, s.dt};
 }
 
+// The pair index of the next cross pair, or past every pair when none is left: the pair loops
+// compare it with their index in a register instead of loading a flag for every pair.
+inline std::size_t nextCrossPair(const CrossPair* cross, const CrossPair* crossEnd) {
+    return cross != crossEnd ? static_cast<std::size_t>(cross->pair) : ~std::size_t(0);
+}
+
 // Pairs [k0, k1), whole runs of one i (sorted by i), summed in pair order: particle i's force and
 // torque stay in registers over its run (the same additions in the same order as adding to memory
-// each time), j's are added to memory. With several threads (Cross) a cross pair (slot[k] >= 0)
-// takes j's data from its halo slot and leaves j's side to j's owner, which computed it already
-// (mirrorSum): a particle's cross pairs come first in pair order, since their i belong to earlier
-// threads.
+// each time), j's are added to memory. With several threads (Cross) a cross pair (the next of
+// [cross, crossEnd), in pair order) takes j's data from its halo slot and leaves j's side to j's
+// owner, which computed it already (mirrorSum): a particle's cross pairs come first in pair
+// order, since their i belong to earlier threads.
 template <class Fx, bool Cross>
-HEALDEM_INLINE void blockSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot,
-                             const CrossHalo* halo, HealPhys& phys, std::size_t& last) {
+HEALDEM_INLINE void blockSum(const PairView& view, std::size_t k0, std::size_t k1, const CrossPair* cross,
+                             const CrossPair* crossEnd, const CrossHalo* halo, HealPhys& phys, std::size_t& last) {
     const PairView v = view;  // a copy of its own (PairView)
     Vector3r f, ti = Vector3r::Zero(), tj = Vector3r::Zero();  // torques stay 0 without friction
+    [[maybe_unused]] std::size_t nextCross = Cross ? nextCrossPair(cross, crossEnd) : 0;
     for (std::size_t k = k0; k < k1;) {
         const std::int32_t i = v.pairs[k].i;
         Vector3r fi = v.force[i], qi = Fx::friction ? v.torque[i] : Vector3r::Zero();
         const Vector3r xi = v.pos[i];  // a local: the force stores below cannot touch it
         for (; k < k1 && v.pairs[k].i == i; ++k) {
             const std::int32_t j = v.pairs[k].j;
-            if (Cross && slot[k] >= 0) {
-                const CrossHalo& h = halo[slot[k]];
+            if (Cross && k == nextCross) {
+                const CrossHalo& h = halo[(cross++)->slot];
+                nextCross = nextCrossPair(cross, crossEnd);
                 if (!pairForce<Fx>(v, k, xi, v.vel[i], v.angVel[i], h.pos, h.vel, h.angVel, phys, last, f, ti, tj))
                     continue;
                 fi += f;
@@ -363,11 +371,12 @@ HEALDEM_INLINE void keepHistory(const PairView& v, const Batch<Fx>& b, std::size
 }
 
 template <class Fx, bool Cross>
-void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std::int32_t* slot,
-                const CrossHalo* halo) {
+void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const CrossPair* cross,
+                const CrossPair* crossEnd, const CrossHalo* halo) {
     const PairView v = view;  // a copy of its own (PairView)
     Batch<Fx> b(v);
-    [[maybe_unused]] bool jSide[Batch<Fx>::W];  // per lane: j's side added here (Cross: not a cross pair)
+    [[maybe_unused]] unsigned crossLanes = 0;  // bit l: lane l holds a cross pair (j's side is not added here)
+    [[maybe_unused]] std::size_t nextCross = Cross ? nextCrossPair(cross, crossEnd) : 0;
     std::int32_t cur = -1;
     Vector3r fi = Vector3r::Zero(), qi = Vector3r::Zero();
     // Particle i's force stays in registers over its run, as in blockSum.
@@ -393,10 +402,11 @@ void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std:
             fi += f;
             if (Fx::friction) qi += Vector3r(b.tix[l], b.tiy[l], b.tiz[l]);
             if constexpr (Cross)
-                if (!jSide[l]) continue;
+                if (crossLanes >> l & 1) continue;
             v.force[pr.j] -= f;
             if (Fx::friction) v.torque[pr.j] += Vector3r(b.tjx[l], b.tjy[l], b.tjz[l]);
         }
+        if constexpr (Cross) crossLanes = 0;
     };
     std::size_t used = 0;
     for (std::size_t k = k0; k < k1; ++k) {
@@ -406,13 +416,14 @@ void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std:
         // that reads the view's arrays: merged into one expression, the one-thread loop kept two
         // more values in registers and ran 2-3 % slower (benchmarks/log.md 2026-12-22).
         if constexpr (Cross) {
-            if (slot[k] >= 0) {
-                const CrossHalo& h = halo[slot[k]];
+            if (k == nextCross) {
+                const CrossHalo& h = halo[(cross++)->slot];
+                nextCross = nextCrossPair(cross, crossEnd);
                 if (!laneTouches(v, k, v.pos[pr.i], h.pos, rx, ry, rz)) {
                     dropHistory(v, k);
                     continue;
                 }
-                jSide[used] = false;
+                crossLanes |= 1u << used;
                 b.take(v, used++, k, rx, ry, rz, v.vel[pr.i], v.angVel[pr.i], h.vel, h.angVel);
                 if (used == Batch<Fx>::W) {
                     flush(used);
@@ -425,7 +436,6 @@ void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const std:
             dropHistory(v, k);
             continue;
         }
-        if constexpr (Cross) jSide[used] = true;
         b.take(v, used++, k, rx, ry, rz);
         if (used == Batch<Fx>::W) {
             flush(used);
@@ -531,13 +541,13 @@ struct WallBatch {
 // the kernel batches and `vectorised` asks for it.
 template <class Fx, bool Cross>
 HEALDEM_INLINE void sumPairs(bool vectorised, const PairView& v, std::size_t k0, std::size_t k1,
-                             const std::int32_t* slot, const CrossHalo* halo) {
+                             const CrossPair* cross, const CrossPair* crossEnd, const CrossHalo* halo) {
     if constexpr (batches<Fx>) {
-        if (vectorised) return batchedSum<Fx, Cross>(v, k0, k1, slot, halo);
+        if (vectorised) return batchedSum<Fx, Cross>(v, k0, k1, cross, crossEnd, halo);
     }
     HealPhys phys{};
     std::size_t last = ~std::size_t(0);
-    blockSum<Fx, Cross>(v, k0, k1, slot, halo, phys, last);
+    blockSum<Fx, Cross>(v, k0, k1, cross, crossEnd, halo, phys, last);
 }
 template <class Fx>
 HEALDEM_INLINE void sumMirror(bool vectorised, const PairView& m, std::size_t e0, std::size_t e1,
@@ -769,7 +779,7 @@ void InteractionLoop::step(Scene& s) {
     const PairView v = makeView(s, pairDeltaStar_, pairSlope_, pairShift_, unitPhys_, nMat_, onlyMaterial_);
     const bool batched = vectorised && !c.logSteps;  // the energy balance's records come from the scalar law
     if (team == 1) {
-        sumPairs<Fx, false>(batched, v, 0, c.size(), nullptr, nullptr);
+        sumPairs<Fx, false>(batched, v, 0, c.size(), nullptr, nullptr, nullptr);
         walls<Fx>(s);
         sumWallLoads(s);
         return;
@@ -793,7 +803,8 @@ void InteractionLoop::step(Scene& s) {
     m.deltaMax = entryDeltaMax_.data();
     m.snapshot = nullptr, m.steps = nullptr;  // records are i's owner's
     sumMirror<Fx>(batched, m, plan_.entryBegin(t), plan_.entryEnd(t), plan_.entryHaloI(), plan_.halo(t));
-    sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossSlot(), plan_.halo(t));
+    sumPairs<Fx, true>(batched, v, plan_.blockBegin(t), plan_.blockEnd(t), plan_.crossBegin(t), plan_.crossEnd(t),
+                       plan_.halo(t));
     walls<Fx>(s);
     plan_.end(t);
     sumWallLoads(s);

@@ -139,23 +139,24 @@ void ThreadPlan::order(const Scene& s, std::uint64_t pairVersion) {
     entryPair_.resize(static_cast<std::size_t>(e));
     entryHaloI_.resize(static_cast<std::size_t>(e));
     entryPairs_.resize(static_cast<std::size_t>(e));
-    crossSlot_.resize(nPairs);
+    blockCross_.resize(static_cast<std::size_t>(e));
+    crossFirst_.assign(team + 1, 0);
+    std::size_t b = 0;
     for (int t = 0; t < team; ++t) {
+        crossFirst_[t] = b;
         const auto beyond = static_cast<std::int32_t>(share[t + 1]);
         std::int32_t* next = crossCount_.data() + t * n;
         for (std::size_t k = blockPair_[t], end = blockPair_[t + 1]; k < end; ++k) {
             const Pair& pr = pairs[k];
-            if (pr.j < beyond) {
-                crossSlot_[k] = -1;
-                continue;
-            }
+            if (pr.j < beyond) continue;
             const std::int32_t q = next[pr.j]++;
             entryPair_[q] = static_cast<std::int32_t>(k);
             entryPairs_[q] = pr;
             entryHaloI_[q] = slotOf_[pr.i];
-            crossSlot_[k] = slotOf_[pr.j];
+            blockCross_[b++] = CrossPair{static_cast<std::int32_t>(k), slotOf_[pr.j]};
         }
     }
+    crossFirst_[team] = b;
     version_ = pairVersion;
     team_ = team;
     ++plans_;

@@ -34,6 +34,10 @@ class Scene;
 struct CrossHalo {
     Vector3r pos, vel, angVel;  // a particle's, packed by its owner for the other threads
 };
+// A cross pair of a thread's block: the pair and j's halo slot.
+struct CrossPair {
+    std::int32_t pair, slot;
+};
 // The halo slots a thread has packed this step, as generation << 32 | bound.
 struct alignas(64) HaloProgress {
     std::atomic<std::uint64_t> packed{0};
@@ -61,8 +65,8 @@ public:
 
     // One step of thread t: begin, pack (its halo slots), pull (the other threads' slots, copied
     // into its lane as they are published), its cross entries as j's owner [entryBegin, entryEnd)
-    // with i's data from slot entryHaloI(e), its block [blockBegin, blockEnd) with the j data of a
-    // cross pair k from slot crossSlot()[k] (else -1), end. `velocity`/`spin`: whether the pair
+    // with i's data from slot entryHaloI(e), its block [blockBegin, blockEnd) with the j data of
+    // its cross pairs [crossBegin, crossEnd) (in pair order) from their slots, end. `velocity`/`spin`: whether the pair
     // kernel reads velocities, spins.
     void begin(int t);
     template <bool velocity, bool spin>
@@ -78,7 +82,8 @@ public:
     void end(int t);
     std::size_t blockBegin(int t) const { return blockPair_[t]; }
     std::size_t blockEnd(int t) const { return blockPair_[t + 1]; }
-    const std::int32_t* crossSlot() const { return crossSlot_.data(); }
+    const CrossPair* crossBegin(int t) const { return blockCross_.data() + crossFirst_[t]; }
+    const CrossPair* crossEnd(int t) const { return blockCross_.data() + crossFirst_[t + 1]; }
     std::size_t entryBegin(int t) const { return entryFirst_[t]; }
     std::size_t entryEnd(int t) const { return entryFirst_[t + 1]; }
     std::size_t entries() const { return entryPair_.size(); }
@@ -106,7 +111,11 @@ private:
     std::vector<double> work_;             // per thread: its work (pair weights) in the plan
     std::vector<Meter> meters_;
     std::vector<std::size_t> blockPair_;   // first pair of each thread's block (+ end)
-    std::vector<std::int32_t> crossSlot_;  // per pair: j's halo slot if it is a cross pair, else -1
+    // The blocks' cross pairs in pair order, thread t's [crossFirst_[t], crossFirst_[t + 1]): the
+    // pair loops run the plain pairs between two of them as one thread's loop does (a test of
+    // every pair for a cross pair cost 7 % a pair, benchmarks/log.md 2026-12-24).
+    std::vector<CrossPair> blockCross_;
+    std::vector<std::size_t> crossFirst_;
     // Cross entries e, sorted by (j, i): the order in which j's owner adds their j sides; each
     // thread's as j's owner are [entryFirst_[t], entryFirst_[t + 1]).
     std::vector<std::int32_t> entryPair_, entryHaloI_;

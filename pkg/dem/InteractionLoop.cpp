@@ -390,7 +390,10 @@ void batchedSum(const PairView& view, std::size_t k0, std::size_t k1, const Cros
         fi = v.force[i];
         if (Fx::friction) qi = v.torque[i];
     };
-    auto flush = [&](std::size_t used) {
+    // Inlined at each call, whatever GCC's estimate of its size: i's force, which it updates, then
+    // stays in registers across it (left to GCC, a variant of this loop with one more call site
+    // ran 23 % slower on one thread, and this one on two threads 1 %, benchmarks/log.md 2026-12-24).
+    auto flush = [&](std::size_t used) __attribute__((always_inline)) {
         b.pad(used);
         b.compute(v.dt);
         for (std::size_t l = 0; l < used; ++l) {
@@ -455,7 +458,7 @@ void batchedMirror(const PairView& view, std::size_t e0, std::size_t e1, const s
                    const CrossHalo* halo) {
     const PairView m = view;  // a copy of its own (PairView)
     Batch<Fx> b(m);
-    auto flush = [&](std::size_t used) {
+    auto flush = [&](std::size_t used) __attribute__((always_inline)) {
         b.pad(used);
         b.compute(m.dt);
         for (std::size_t l = 0; l < used; ++l) {

@@ -66,8 +66,8 @@ public:
     // One step of thread t: begin, pack (its halo slots), pull (the other threads' slots, copied
     // into its lane as they are published), its cross entries as j's owner [entryBegin, entryEnd)
     // with i's data from slot entryHaloI(e), its block [blockBegin, blockEnd) with the j data of
-    // its cross pairs [crossBegin, crossEnd) (in pair order) from their slots, end. `velocity`/`spin`: whether the pair
-    // kernel reads velocities, spins.
+    // its cross pairs [crossBegin, crossEnd) (in pair order) from their slots, end.
+    // `velocity`/`spin`: whether the pair kernel reads velocities, spins.
     void begin(int t);
     template <bool velocity, bool spin>
     void pack(int t, const Particles& p);
@@ -112,8 +112,8 @@ private:
     std::vector<Meter> meters_;
     std::vector<std::size_t> blockPair_;   // first pair of each thread's block (+ end)
     // The blocks' cross pairs in pair order, thread t's [crossFirst_[t], crossFirst_[t + 1]): the
-    // pair loops run the plain pairs between two of them as one thread's loop does (a test of
-    // every pair for a cross pair cost 7 % a pair, benchmarks/log.md 2026-12-24).
+    // pair loops compare their index with the next one's (a slot loaded for every pair to tell
+    // cost 7 % a pair, benchmarks/log.md 2026-12-24).
     std::vector<CrossPair> blockCross_;
     std::vector<std::size_t> crossFirst_;
     // Cross entries e, sorted by (j, i): the order in which j's owner adds their j sides; each

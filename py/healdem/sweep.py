@@ -193,19 +193,23 @@ def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
 # ---- the jobs (run in worker processes) -------------------------------------------------------
 
 _busy = False      # whether this worker is inside a job (a stop request interrupts it there)
-_stopping = False  # a stop was requested: the worker leaves once its job has saved its state
+_stopping = False  # a stop was requested: the job in hand saves its state, later ones do not start
 
 
 def _stop(signum, frame):
+    # The first request only: a second one (a batch system signals every process, and the sweep
+    # signals its workers too) would interrupt the job while it saves its checkpoint or writes
+    # its status, leaving "running" (seen in the stop tests).
     global _stopping
+    if _stopping:
+        return
     _stopping = True
     if _busy:
-        raise KeyboardInterrupt  # the job saves its checkpoint on the way out, then the worker leaves
-    os._exit(130)
+        raise KeyboardInterrupt  # the job saves its checkpoint on the way out, then returns
 
 
 def _worker_init():
-    """A local worker: Ctrl-C goes to the sweep, which stops the workers with SIGTERM."""
+    """A local worker: Ctrl-C goes to the sweep, which asks the workers to stop with SIGTERM."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, _stop)
 
@@ -218,24 +222,25 @@ def _status(folder, **status):
 
 
 def _job(kind, folder, *args, checkpoint_s=300):
-    """One job, never raising: prepare a tablet or run a compression; returns its status."""
+    """One job, never raising: prepare a tablet or run a compression; returns its status. A worker
+    asked to stop returns: it never exits by itself, since the pool, finding a worker gone, would
+    signal the others while they save their runs (and the sweep's wait for them would race with
+    the pool's own)."""
     global _busy
-    if _stopping:
-        os._exit(130)  # a stop landed as the last job ended: not the next one
     started = time.monotonic()
     try:
-        # Busy inside the try: a stop that lands once the job is busy interrupts it here (its run
-        # saved, its status written). One that landed just before, outside the try, escaped the
-        # job, and the worker started the next queued run, which the sweep killed a minute later
-        # with its status "running" (a possible cause of one such status seen in the tests).
-        _busy = True
+        _busy = True  # inside the try: a stop that lands from here on is handled below
+        if _stopping:
+            return {"status": "not started"}  # queued before the stop: its folder left as it was
         if kind == "prepare":
             _tablet.prepare(folder, progress=False, checkpoint_s=checkpoint_s, **args[0])
+            _busy = False
             return {"status": "done", "wall_clock_s": time.monotonic() - started}
         tablet_folder, params = args
         _status(folder, status="running", pid=os.getpid(), started=time.strftime("%Y-%m-%d %H:%M:%S"))
         _, summary = compression.compress(tablet_folder, pathlib.Path(folder) / "result", progress=False,
                                           checkpoint_s=checkpoint_s, **params)
+        _busy = False  # complete: a stop from here on lets its status be written
         return _status(folder, status="done", wall_clock_s=summary["wall_clock_s"], steps=summary["steps"])
     except KeyboardInterrupt:
         return _status(folder, status="interrupted") if kind == "compress" else {"status": "interrupted"}
@@ -244,8 +249,6 @@ def _job(kind, folder, *args, checkpoint_s=300):
         return _status(folder, **status) if kind == "compress" else status
     finally:
         _busy = False
-        if _stopping:
-            os._exit(130)  # the sweep is stopping: no result to send, no next job to wait for
 
 
 # ---- the sweep ----------------------------------------------------------------------------------
@@ -346,7 +349,7 @@ def _execute(out, plans, workers, scheduler, progress, checkpoint_s):
             for f in done:
                 kind, what = futures.pop(f)
                 result = f.result()
-                if result["status"] == "interrupted":
+                if result["status"] in ("interrupted", "not started"):  # a worker was asked to stop
                     raise KeyboardInterrupt
                 if kind == "tablet":
                     if result["status"] == "done":
@@ -403,7 +406,10 @@ def _terminate_as_interrupt():
 
 
 def _stop_workers(pool, futures, client):
-    """Ctrl-C: the local workers asked to stop (each saves its run's checkpoint), then waited for."""
+    """Ctrl-C: queued runs cancelled, running ones asked to stop (each saves its checkpoint and
+    writes its status, then returns), and waited for; a worker not done within a minute is killed."""
+    import concurrent.futures as cf
+
     for f in futures:
         f.cancel()
     if client is not None:
@@ -412,10 +418,9 @@ def _stop_workers(pool, futures, client):
     for p in procs:
         with contextlib.suppress(ProcessLookupError):
             os.kill(p.pid, signal.SIGTERM)
-    deadline = time.monotonic() + 60
-    for p in procs:
-        p.join(max(0.0, deadline - time.monotonic()))
-        if p.is_alive():
+    _, late = cf.wait([f for f in futures if not f.cancelled()], timeout=60)
+    if late:
+        for p in procs:
             p.kill()
 
 

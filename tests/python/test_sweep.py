@@ -109,17 +109,26 @@ def test_a_failing_run_is_reported_while_the_others_finish(tmp_path):
     assert r.returncode == 1 and "1 run(s) failed" in err and "Traceback" not in err
 
 
-def stopped_sweep(out, signum):
+def stopped_sweep(out, signum, group=False):
     """A sweep sent `signum` once a run has stepped (checkpointing at every record: a signal that
     lands while a run still loads its tablet stops it with nothing to keep, a race on a busy
-    machine); returns the process, ended, and its stderr."""
-    p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40", "--checkpoint-s", "0"))
+    machine), or with `group` its whole process group, the workers too; returns the process,
+    ended, and its stderr."""
+    p = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40", "--checkpoint-s", "0"),
+            start_new_session=group)
     deadline = time.time() + 300
     while time.time() < deadline and not list(out.glob("runs/*/result.partial/checkpoint.hdem")):
         time.sleep(0.05)
-    p.send_signal(signum)
+    if group:
+        os.killpg(p.pid, signum)
+    else:
+        p.send_signal(signum)
     _, err = p.communicate(timeout=120)
     return p, err
+
+
+def run_statuses(out):
+    return {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
 
 
 def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
@@ -127,8 +136,8 @@ def test_ctrl_c_stops_the_sweep_in_one_line_and_a_rerun_completes_it(tmp_path):
     p, err = stopped_sweep(out, signal.SIGINT)
     assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
     assert len(err.strip().splitlines()[-1]) < 200
-    statuses = {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
-    assert statuses <= {"interrupted", "done", "running"} and "interrupted" in statuses
+    statuses = run_statuses(out)
+    assert statuses <= {"interrupted", "done"} and "interrupted" in statuses
     assert list(out.glob("runs/*/result.partial/checkpoint.hdem"))  # each stopped run kept its state
     r = cli(*sweep_args(out, "--set", "strain=0.03", "--set", "tau_cos=40"))
     _, err = r.communicate(timeout=300)
@@ -144,8 +153,20 @@ def test_kill_stops_the_sweep_and_its_workers_as_ctrl_c_does(tmp_path):
     out = tmp_path / "S"
     p, err = stopped_sweep(out, signal.SIGTERM)
     assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
-    statuses = {json.loads(f.read_text())["status"] for f in out.glob("runs/*/status.json")}
+    statuses = run_statuses(out)
     assert "interrupted" in statuses and "running" not in statuses
+
+
+def test_a_batch_systems_stop_of_every_process_keeps_every_run(tmp_path):
+    """SIGTERM to the sweep and its workers at once (a batch system's stop of a job): each worker
+    then has two stop requests, its own and the sweep's, and must still save its run and write
+    its status, not be cut off by the second."""
+    out = tmp_path / "S"
+    p, err = stopped_sweep(out, signal.SIGTERM, group=True)
+    assert p.returncode == 130 and "interrupted" in err and "Traceback" not in err, err
+    statuses = run_statuses(out)
+    assert statuses <= {"interrupted", "done"} and "interrupted" in statuses
+    assert list(out.glob("runs/*/result.partial/checkpoint.hdem"))
 
 
 def test_a_second_sweep_in_the_same_folder_is_refused(tmp_path):

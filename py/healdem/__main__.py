@@ -21,7 +21,7 @@ import sys
 import time
 
 from .compression import CompressionParams, compress
-from .presets import PRESETS, TABLET_PRESETS
+from .presets import PRESETS, TABLET_PRESETS, below
 from .tablet import TabletParams, prepare
 
 
@@ -103,7 +103,8 @@ def main(argv=None) -> int:
     args = vars(parser.parse_args(argv))
     chosen = {"compress": (com, PRESETS), "prepare": (pre, TABLET_PRESETS)}.get(args["command"])
     if chosen and args["preset"] != "paper":
-        chosen[0].set_defaults(**chosen[1][args["preset"]])  # the preset's values, below the options given
+        given = {"dt"} if args.get("dt") else set()  # this first parse holds only the options given
+        chosen[0].set_defaults(**below(chosen[1][args["preset"]], given))  # below the options given
         args = vars(parser.parse_args(argv))
     command = args.pop("command")
     if chosen:
@@ -157,11 +158,13 @@ def _sweep(args) -> int:
                 rows = pd.read_csv(args["table"], dtype=str, keep_default_na=False).to_dict("records")
             except (OSError, ValueError, UnicodeDecodeError) as e:
                 raise ValueError(f"--table {args['table']} is unreadable: {e}") from None
+        grid, zipped, fixed = (_pairs(args["grid"], "--grid", True), _pairs(args["zip"], "--zip", True),
+                               _pairs(args["set"], "--set", False))
+        varied = set(grid) | set(zipped) | set(fixed) | {k for row in rows or [] for k in row}
         table = sweep.run(args["out"], tablet=args["tablet"],
                           prepare=_pairs(args["prepare"], "--prepare", False) if args["prepare"] else None,
-                          grid=_pairs(args["grid"], "--grid", True), zipped=_pairs(args["zip"], "--zip", True),
-                          rows=rows, fixed={**PRESETS[args["preset"]], **_pairs(args["set"], "--set", False)},
-                          workers=args["workers"],
+                          grid=grid, zipped=zipped, rows=rows,
+                          fixed={**below(PRESETS[args["preset"]], varied), **fixed}, workers=args["workers"],
                           scheduler=args["scheduler"], checkpoint_s=args["checkpoint_s"])
     except sweep.SweepFailed as e:
         print(f"healdem sweep: {e}", file=sys.stderr)

@@ -37,11 +37,17 @@ PRESETS = {
 }
 
 
+def below(values: dict, given) -> dict:
+    """A preset's `values` as defaults under the parameters named in `given`: a time step given as
+    dt replaces the preset's dt_tc (the two are exclusive), as any option given beside a preset wins."""
+    return {k: v for k, v in values.items() if k not in given and not (k == "dt_tc" and "dt" in given)}
+
+
 def _named(presets: dict, check, name: str, params: dict) -> dict:
     """Preset `name` of `presets` with `params` on top, checked by constructing `check` from it."""
     if name not in presets:
         raise ValueError(f"preset = {name!r} is invalid: must be one of {', '.join(presets)}")
-    out = {**presets[name], **params}
+    out = {**below(presets[name], {k for k, v in params.items() if k != "dt" or v}), **params}
     check(**out)
     return out
 

@@ -195,6 +195,12 @@ def test_a_preset_gives_defaults_that_options_given_beside_it_override(small_tab
     assert params["fast"]["dt_tc"] == healdem.presets.PRESETS["fast"]["dt_tc"] and params["mine"]["dt_tc"] == 0.1
     assert params["fast"]["tau_cos"] == params["mine"]["tau_cos"] == 8.0
     assert healdem.presets.preset("fast", dt_tc=0.1) == {**healdem.presets.PRESETS["fast"], "dt_tc": 0.1}
+    # A time step given as dt replaces the preset's dt_tc (the two are exclusive).
+    assert cli("compress", *run, "--out", str(tmp_path / "dt"), "--preset", "fast", "--dt", "4e-6").returncode == 0
+    given = json.loads((tmp_path / "dt" / "params.json").read_text())["compression"]
+    assert given["dt"] == 4e-6 and given["dt_tc"] == 0
+    assert healdem.presets.preset("fast", dt=4e-6) == {"dt": 4e-6}
+    assert healdem.presets.preset("fast", dt=0) == {**healdem.presets.PRESETS["fast"], "dt": 0}
     with pytest.raises(ValueError, match="preset = 'quick' is invalid: must be one of paper, fast, explore"):
         healdem.presets.preset("quick")
     r = cli("compress", *run, "--out", str(tmp_path / "x"), "--preset", "quick")

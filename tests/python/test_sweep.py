@@ -232,8 +232,10 @@ def test_the_sweep_command_takes_a_preset_below_its_own_values(tmp_path):
         common += ["--prepare" if name in TINY else "--set", f"{name}={value}"]
     assert main(["sweep", "--out", str(tmp_path / "a"), "--grid", "alpha=0.5,0.9", *common]) == 0
     assert main(["sweep", "--out", str(tmp_path / "b"), "--grid", "dt_tc=0.1", *common]) == 0
-    a, b = healdem.load_sweep(tmp_path / "a"), healdem.load_sweep(tmp_path / "b")
+    assert main(["sweep", "--out", str(tmp_path / "c"), "--grid", "dt=4e-6", *common]) == 0  # dt replaces dt_tc
+    a, b, c = (healdem.load_sweep(tmp_path / k) for k in "abc")
     assert (a["dt_tc"] == healdem.presets.PRESETS["fast"]["dt_tc"]).all() and list(b["dt_tc"]) == [0.1]
+    assert list(c["dt"]) == [4e-6] and "dt_tc" not in c  # the preset's dt_tc not applied
 
 
 def test_the_time_left_counts_from_a_run_s_last_checkpoint(tmp_path):

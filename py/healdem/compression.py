@@ -188,6 +188,10 @@ def _check_run(s, ref, p: CompressionParams):
                          f"reaches at most 2 a_cos / L0 = {reachable:.4g} on this tablet (L0 = {ref['L0']:.4g} mm); "
                          "give a smaller strain or a larger a_cos")
     ts = s.time_step()
+    if s.dt > ts["dt_stable"] and p.dt_tc:
+        raise ValueError(f"dt_tc = {p.dt_tc:g} is invalid: it gives dt = {s.dt:g} µs, above this tablet's stability "
+                         f"bound {ts['dt_stable']:.4g} µs = {ts['dt_stable'] / ts['tc']:.3g} tc (set by "
+                         f"{ts['stiffest']}); give dt_tc < {ts['dt_stable'] / ts['tc']:.3g} (0.05 is the fast preset's)")
     if s.dt > ts["dt_stable"]:
         raise ValueError(f"dt = {s.dt:g} µs is invalid: above this tablet's stability bound {ts['dt_stable']:.4g} µs "
                          f"(set by {ts['stiffest']}); give dt <= {ts['dt_recommended']:.3g} µs (the recommended), "

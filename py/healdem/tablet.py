@@ -33,7 +33,7 @@ import numpy as np
 from . import _healdem as hd
 from . import measure, parameters
 from .io import atomic_path, exclusive, lock_beside, write_json
-from .results import check_writable, read_json, version
+from .results import check_writable, is_results, read_json, version
 
 CHECK_EVERY = 1000  # steps between the stage checks (quiet, progress, checkpoints)
 
@@ -138,7 +138,7 @@ class TabletParams:
             if f.type in ("float", float):
                 need(self, math.isfinite(getattr(self, f.name)), f.name, "a finite number")
         need(self, _integer(self.n) and self.n >= 2, "n", "an integer >= 2")
-        need(self, _integer(self.seed), "seed", "an integer")
+        need(self, _integer(self.seed) and self.seed >= 0, "seed", "an integer >= 0")
         need(self, self.radius_min > 0, "radius_min", "> 0 mm")
         need(self, self.radius_min < self.radius_mean, "radius_min", f"< radius_mean = {self.radius_mean} mm")
         need(self, self.radius_max > self.radius_mean, "radius_max", f"> radius_mean = {self.radius_mean} mm")
@@ -602,10 +602,16 @@ def load_tablet(folder) -> tuple[hd.Scene, dict]:
     """The prepared tablet of a folder written by `prepare` and its parameters (params.json).
     A missing, unfinished or foreign folder is a ValueError saying which."""
     d = pathlib.Path(folder)
+    if d.is_file():
+        raise ValueError(f"tablet {d} is a file: give the tablet's folder, the one prepare wrote"
+                         + (f" ({d.parent})" if d.name == "tablet.hdem" else ""))
     if not d.is_dir():
         raise ValueError(f"tablet folder {d} does not exist (prepare one: python3 -m healdem prepare --out {d})")
     if not (d / "params.json").exists():
         raise ValueError(f"{d} is not a tablet folder: it has no params.json (written by healdem prepare)")
+    if is_results(d) or (d / "series.csv").exists() or "compression" in read_json(d / "params.json"):
+        raise ValueError(f"{d} is a compression's results folder, not a tablet folder: give the tablet it was "
+                         "compressed from (its params.json names it)")
     if not (d / "tablet.hdem").exists():
         raise ValueError(f"{d}: the preparation is not finished (no tablet.hdem); run prepare on it again to resume")
     params = read_json(d / "params.json").get("params")

@@ -253,6 +253,10 @@ def test_the_command_line_runs_and_refuses_bad_input_in_one_line(small_tablet, t
         (("--tablet", str(tmp_path), "--out", str(tmp_path / "a")), "is not a tablet folder"),
         (("--tablet", str(out), "--out", str(tmp_path / "a"), "--healing", "sometimes"), "healing = 'sometimes'"),
         (("--tablet", str(out), "--out", str(tmp_path / "a"), "--tau-cos", "-1"), "tau_cos = -1.0 is invalid"),
+        (("--tablet", str(out / "tablet.hdem"), "--out", str(tmp_path / "a")), f"is a file: give the tablet's folder, "
+                                                                                f"the one prepare wrote ({out})"),
+        (("--tablet", str(tmp_path / "r"), "--out", str(tmp_path / "a")), "is a compression's results folder, not a"),
+        (("--tablet", str(out), "--out", str(tmp_path / "a"), "--dt-tc", "0.9"), "dt_tc = 0.9 is invalid: it gives dt"),
     ]:
         r = cli("compress", *args)
         assert r.returncode == 2 and message in r.stderr and len(r.stderr.strip().splitlines()) == 1, r.stderr
@@ -266,6 +270,9 @@ def test_the_command_line_runs_and_refuses_bad_input_in_one_line(small_tablet, t
     assert r.returncode == 2 and "checksum mismatch" in r.stderr, r.stderr
     r = cli("prepare", "--out", str(tmp_path / "p"), "--n", "1")
     assert r.returncode == 2 and "n = 1 is invalid" in r.stderr
+    r = cli("prepare", "--out", str(tmp_path / "p"), "--seed", "-1")
+    assert r.returncode == 2 and "seed = -1 is invalid: must be an integer >= 0" in r.stderr, r.stderr
+    assert not (tmp_path / "p").exists()
     r = cli("prepare", "--help")
     assert "--tr1" in r.stdout and "[µs]" in r.stdout and "(default: 200.0)" in r.stdout
 

@@ -38,6 +38,12 @@ def identity(params: dict) -> dict:
     return tablet_module.identity_params(params, ADDED)
 
 
+def _differences(theirs: dict, mine: dict) -> dict:
+    """The parameters in which two compressions differ, as {name: (theirs, these)}."""
+    a, b = {**ADDED, **theirs}, {**ADDED, **mine}  # a field added since has there its earlier value
+    return {k: (a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)}
+
+
 @dataclasses.dataclass(frozen=True)
 class CompressionParams:
     """Every parameter of a compression (units mm, mg, µs)."""
@@ -251,7 +257,8 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
         series, summary = load_results(out)
         theirs = summary["params"]
         if identity(theirs.get("compression") or {}) != identity(mine):
-            raise ValueError(f"{out} holds a compression with other parameters; give another --out")
+            raise ValueError(f"{out} holds a compression with other parameters (theirs, these): "
+                             f"{_differences(theirs.get('compression') or {}, mine)}; give another --out")
         if theirs.get("tablet_sha256") is None:
             raise ValueError(f"{out} holds a compression that does not record its tablet's content (an older "
                              "healdem's): it cannot be told apart from one of another tablet; give another --out")
@@ -268,7 +275,8 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
     info = _run_info(work)
     same = info is not None and identity(info["params"]) == identity(mine)
     if info is not None and (not same or info.get("tablet_sha256") != ident["sha256"]):
-        what = "other parameters" if not same else f"another tablet ({info.get('tablet_folder')})"
+        what = (f"other parameters (theirs, these): {_differences(info['params'], mine)}" if not same
+                else f"another tablet ({info.get('tablet_folder')})")
         raise ValueError(f"{work} holds an interrupted compression with {what}; remove it or give the same "
                          "tablet and parameters to resume it")
     log = []

@@ -147,6 +147,9 @@ def load_results(path):
     """(series as a pandas DataFrame, summary as a dict, with its parameters under 'params') of a
     results folder; a ValueError naming what is missing or corrupt otherwise."""
     path = pathlib.Path(path)
+    if not path.is_dir():
+        raise ValueError(f"results folder {path} does not exist" if not path.exists() else
+                         f"{path} is a file, not a results folder")
     for name in ("series.csv", "summary.json", "params.json"):
         if not (path / name).is_file():
             raise ValueError(f"{path} is not a results folder: it has no {name}")

@@ -127,6 +127,8 @@ def test_results_folders_round_trip(small_tablet, tmp_path):
     assert not list(tmp_path.glob("run.*"))  # no temporary or partial folder left
     with pytest.raises(ValueError, match="is not a results folder: it has no series.csv"):
         healdem.load_results(tmp_path)
+    with pytest.raises(ValueError, match="results folder .*none does not exist"):
+        healdem.load_results(tmp_path / "none")
 
 
 def test_a_results_folder_written_before_a_parameter_was_added_is_still_the_same_run(small_tablet, tmp_path):
@@ -142,8 +144,15 @@ def test_a_results_folder_written_before_a_parameter_was_added_is_still_the_same
     (run / "params.json").write_text(json.dumps(params))
     again, _ = compression.compress(out, run, tau_cos=8.0, strain=0.01, progress=False)  # not refused, not rerun
     assert again.equals(first)
-    with pytest.raises(ValueError, match="holds a compression with other parameters"):
+    with pytest.raises(ValueError, match=r"holds a compression with other parameters \(theirs, these\): "
+                                         r"\{'energy': \(False, True\)\}; give another --out"):
         compression.compress(out, run, tau_cos=8.0, strain=0.01, energy=True, progress=False)
+    partial = tmp_path / "cut.partial"  # an interrupted run's folder, as its progress.json starts it
+    partial.mkdir()
+    (partial / "progress.json").write_text(json.dumps({"params": params["compression"]}))
+    with pytest.raises(ValueError, match=r"cut.partial holds an interrupted compression with other parameters "
+                                         r"\(theirs, these\): \{'alpha': \(0.9, 0.5\)\}; remove it"):
+        compression.compress(out, tmp_path / "cut", tau_cos=8.0, strain=0.01, alpha=0.5, progress=False)
     plain = healdem.sweep.plan(tmp_path / "s", [{"alpha": 0.5}], tablet_folder=out)[0]
     older = dataclasses.asdict(compression.CompressionParams(alpha=0.5))
     for name in compression.ADDED:

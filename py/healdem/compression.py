@@ -16,6 +16,7 @@ import dataclasses
 import math
 import pathlib
 import shutil
+import sys
 import time
 
 import numpy as np
@@ -186,8 +187,9 @@ def figure(series, summary, p: CompressionParams, n: int):
     return fig
 
 
-def _check_run(s, ref, p: CompressionParams):
-    """What the compression can reach and resolve, refused before anything is written."""
+def _check_run(s, ref, p: CompressionParams) -> list[str]:
+    """What the compression can reach and resolve, refused before anything is written; returns
+    the warnings of the run's start (a coarse dt, a coarsely resolved adhesive branch)."""
     reachable = 2 * p.a_cos / ref["L0"]  # the cosine motion's furthest point: each wall in by a_cos
     if p.strain >= reachable:
         raise ValueError(f"strain = {p.strain:g} is invalid: the cosine motion of amplitude a_cos = {p.a_cos:g} mm "
@@ -207,6 +209,7 @@ def _check_run(s, ref, p: CompressionParams):
     log, s.log = s.log, None
     s.start()
     s.log = log
+    return [m for m in s.messages if m.startswith("WARNING")]
 
 
 def _run_info(work: pathlib.Path):
@@ -270,7 +273,7 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
     check_writable(out)
     check_writable(work, ours=lambda d: (d / "progress.json").exists(), what="partial run folder")
     ref = setup(s, p, tablet_params)
-    _check_run(s, ref, p)
+    warnings = _check_run(s, ref, p)
     state_path, rows_path = work / "checkpoint.hdem", work / "rows.csv"
     info = _run_info(work)
     same = info is not None and identity(info["params"]) == identity(mine)
@@ -297,6 +300,10 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
                 "wall_clock_s": 0.0, "finished": False}
         say(f"started: {title(p, s.n)}; tablet {ident['folder']} (SHA-256 {ident['sha256'][:12]}...); "
             f"healdem {version()}, {threads} thread(s)")
+    for w in warnings:  # in log.txt, and on the terminal of a run that shows its progress
+        say(w)
+        if progress:
+            print(f"healdem: {w}", file=sys.stderr)
     info["log"] = log
 
     def save_info():

@@ -301,8 +301,20 @@ class _Folder:
             theirs = {**ADDED, **read_json(path)["params"]}
             if theirs != mine:
                 diff = {k: (theirs.get(k), v) for k, v in mine.items() if theirs.get(k) != v}
-                raise ValueError(f"{self.dir} holds a preparation with other parameters (theirs, these): {diff}; "
-                                 "give another --out or the same parameters to resume it")
+                progress = read_json(self.dir / "progress.json") if (self.dir / "progress.json").exists() else {}
+                if not progress.get("failed"):
+                    raise ValueError(f"{self.dir} holds a preparation with other parameters (theirs, these): "
+                                     f"{diff}; give another --out or the same parameters to resume it")
+                # A preparation that stopped with an error (its dt above the network's bound, an
+                # unstable stage) would stop there again: its corrected rerun starts afresh in its
+                # folder, which loses only what it wrote (its stages, checkpoints and series; the log stays).
+                names = [st.name for st in STAGES]
+                for f in [*(self.dir / f"{n}.hdem" for n in names), *(self.checkpoint(n) for n in names),
+                          *(self.dir / f"series_{n}.csv{z}" for n in names for z in ("", ".gz")),
+                          self.dir / "stages.csv", self.dir / "progress.json", path]:
+                    f.unlink(missing_ok=True)
+                self.log(f"started afresh with other parameters (theirs, these): {diff}; the last attempt had "
+                         f"stopped in {progress['failed']}")
         self.dir.mkdir(parents=True, exist_ok=True)
         if not path.exists():
             write_json(path, {"params": mine, "version": version()})
@@ -443,7 +455,15 @@ def _prepare(out, p, threads, progress, checkpoint_s):
             folder.log(f"{stage.name}: started at t = {s.time:.6g} µs ({stage.what}); healdem {version()}")
         s.log = None
         s.threads = threads
-        ended = _run_stage(s, stage, p, folder, current, progress, checkpoint_s)
+        try:
+            ended = _run_stage(s, stage, p, folder, current, progress, checkpoint_s)
+        except (ValueError, RuntimeError) as e:  # refused on the way (a dt above the network's bound) or unstable
+            # The protocol runs no stage above the stability bound: the engine's advice to force it is not for it.
+            message = " ".join(str(e).split()).replace(", or set force_dt = True to run anyway", "")
+            folder.progress["failed"] = f"{stage.name}: {message}"
+            folder.save_progress()
+            folder.log(f"{stage.name}: stopped: {message}")
+            raise type(e)(message) from None
         rec = _recorder(s)
         with atomic_path(folder.dir / f"series_{stage.name}.csv") as tmp:
             rec.frame().to_csv(tmp, index=False, float_format="%.9g")
@@ -457,6 +477,7 @@ def _prepare(out, p, threads, progress, checkpoint_s):
                "ms_per_step": 1e3 * current["wall_clock_s"] / steps if steps else float("nan")}
         done.append(row)
         folder.progress["current"] = None
+        folder.progress.pop("failed", None)  # an attempt that got past its stop (a transient fault)
         folder.save_progress()
         folder.write_stages()
         folder.checkpoint(stage.name).unlink(missing_ok=True)

@@ -391,3 +391,13 @@ def test_a_branched_preparation_is_the_one_made_from_scratch(small_tablet, quiet
     assert same_state(a, b)
     with pytest.raises(ValueError, match="change.*stages from the first on"):
         tablet.branch(out, tmp_path / "other", seed=5)
+
+
+def test_the_warnings_of_a_compression_s_start_are_in_its_log(small_tablet, tmp_path):
+    """A kSH whose adhesive branch the time step resolves coarsely warns (engine.md), and the
+    compression keeps the warning in log.txt instead of dropping it with the scene's own log."""
+    out, _ = small_tablet
+    compression.compress(out, tmp_path / "r", healing="preemptive", k_sh=1e7, tau_cos=8.0, strain=0.005,
+                         progress=False)
+    log = (tmp_path / "r" / "log.txt").read_text()
+    assert "WARNING: dt = " in log and "resolves the steepest adhesive branch" in log, log

@@ -311,3 +311,25 @@ def test_the_cli_reports_a_run_without_elastic_slope_as_done(tablets, tmp_path):
     r = cli("compress", "--tablet", str(tablets[0]), "--out", str(tmp_path / "r"), "--tau-cos", "8",
             "--strain", "0.01", "--record-every", "20000")
     assert r.returncode == 0 and "elastic slope none" in r.stdout, r.stderr
+
+
+def test_a_preparation_stopped_by_its_dt_says_why_and_its_corrected_rerun_starts_afresh(tmp_path):
+    """A dt above the bound of the contact network that forms in the sintering (not known before
+    the network exists) stops the preparation with its reason in log.txt; the rerun with a
+    corrected dt is not refused for its other parameters but starts afresh in the folder, and gives
+    the tablet a fresh folder gives."""
+    tiny = dict(n=27, t_max1=2.0, t_max2=2.0, t0=0.5, tr1=1.0, tr2=0.2, tr3=0.2)
+    out = tmp_path / "t"
+    for _ in range(2):  # stopped again the same way: a resume of the same parameters meets the same bound
+        with pytest.raises(healdem.UnstableRunError, match="above the stability bound of the contact network") as e:
+            tablet.prepare(out, progress=False, dt=3e-4, **tiny)
+        assert "force_dt" not in str(e.value)  # the protocol never runs above the bound
+    assert "2_sintering: stopped: dt = 0.0003 µs is above the stability bound" in (out / "log.txt").read_text()
+    tablet.prepare(out, progress=False, dt=2e-5, **tiny)
+    log = (out / "log.txt").read_text()
+    assert "started afresh with other parameters (theirs, these): {'dt': (0.0003, 2e-05)}" in log
+    tablet.prepare(tmp_path / "fresh", progress=False, dt=2e-5, **tiny)
+    here, fresh = (healdem.Scene.load(str(d / "tablet.hdem")) for d in (out, tmp_path / "fresh"))
+    assert (here.pos == fresh.pos).all()
+    with pytest.raises(ValueError, match="holds a preparation with other parameters"):  # a finished one is kept
+        tablet.prepare(out, progress=False, dt=1e-5, **tiny)

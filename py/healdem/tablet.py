@@ -350,6 +350,13 @@ class _Folder:
             pd.DataFrame(self.progress["done"], columns=STAGE_COLUMNS).to_csv(tmp, index=False)
 
 
+def _log_warnings(folder, s, stage, progress):
+    """The warnings of a stage's run start (a coarse dt, a coarsely resolved adhesive branch) in log.txt."""
+    for m in s.messages:
+        if m.startswith("WARNING"):
+            folder.log(f"{stage.name}: {m}", echo=progress)
+
+
 def _recorder(s):
     return next(e for e in s.engines if isinstance(e, hd.Recorder))
 
@@ -458,12 +465,14 @@ def _prepare(out, p, threads, progress, checkpoint_s):
         try:
             ended = _run_stage(s, stage, p, folder, current, progress, checkpoint_s)
         except (ValueError, RuntimeError) as e:  # refused on the way (a dt above the network's bound) or unstable
+            _log_warnings(folder, s, stage, progress)
             # The protocol runs no stage above the stability bound: the engine's advice to force it is not for it.
             message = " ".join(str(e).split()).replace(", or set force_dt = True to run anyway", "")
             folder.progress["failed"] = f"{stage.name}: {message}"
             folder.save_progress()
             folder.log(f"{stage.name}: stopped: {message}")
             raise type(e)(message) from None
+        _log_warnings(folder, s, stage, progress)
         rec = _recorder(s)
         with atomic_path(folder.dir / f"series_{stage.name}.csv") as tmp:
             rec.frame().to_csv(tmp, index=False, float_format="%.9g")

@@ -333,3 +333,12 @@ def test_a_preparation_stopped_by_its_dt_says_why_and_its_corrected_rerun_starts
     assert (here.pos == fresh.pos).all()
     with pytest.raises(ValueError, match="holds a preparation with other parameters"):  # a finished one is kept
         tablet.prepare(out, progress=False, dt=1e-5, **tiny)
+
+
+def test_a_preparation_keeps_its_stages_warnings_in_its_log(tmp_path):
+    """A dt 18 times the recommended one runs (stable) but warns; the warning reaches log.txt,
+    stage by stage, instead of being dropped with the scene's own log."""
+    tiny = dict(n=27, t_max1=2.0, t_max2=2.0, t0=0.5, tr1=1.0, tr2=0.2, tr3=0.2)
+    tablet.prepare(tmp_path / "t", progress=False, dt=1e-4, **tiny)
+    log = (tmp_path / "t" / "log.txt").read_text()
+    assert "1_loose: WARNING: dt = 0.0001 µs is 18.41 times the recommended" in log, log

@@ -44,7 +44,18 @@ def exclusive(path, what: str):
 
     path = pathlib.Path(path)
     while True:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as e:
+            raise ValueError(f"{what}: its lock file {path} cannot be made ({e.strerror}); is the folder's parent "
+                             "writable?") from None
+        # healdem's lock holds its holder's pid, or nothing: a file of that name with anything else is
+        # a user's, never truncated nor removed.
+        held = os.pread(fd, 64, 0)
+        if held.strip() and not held.strip().isdigit():
+            os.close(fd)
+            raise ValueError(f"{what}: {path} exists and is not healdem's lock file (it holds other data); rename "
+                             "it or give another folder")
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

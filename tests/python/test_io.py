@@ -27,3 +27,24 @@ def test_failure_leaves_the_old_file_and_no_temporary(tmp_path):
             raise RuntimeError("interrupted")
     assert target.read_text() == "old"
     assert [p.name for p in tmp_path.iterdir()] == ["result.txt"]
+
+
+def test_a_users_file_where_a_lock_would_go_is_never_truncated_nor_removed(tmp_path):
+    """The lock beside an output folder (.<name>.lock) is healdem's only when it holds a pid or
+    nothing; a user's file of that name is refused, left as it was."""
+    from healdem.io import exclusive, lock_beside
+
+    mine = lock_beside(tmp_path / "run")
+    mine.write_text("secret\n")
+    with pytest.raises(ValueError, match=r"\.run\.lock exists and is not healdem's lock file"):
+        with exclusive(mine, f"results folder {tmp_path / 'run'}"):
+            pass
+    assert mine.read_text() == "secret\n"
+    stale = lock_beside(tmp_path / "other")
+    stale.write_text("12345")  # a killed holder's: taken over, then removed at the end
+    with exclusive(stale, "x"):
+        assert stale.read_text() == str(os.getpid())
+    assert not stale.exists()
+    with pytest.raises(ValueError, match="results folder /proc/x: its lock file /proc/.x.lock cannot be made"):
+        with exclusive(lock_beside("/proc/x"), "results folder /proc/x"):
+            pass

@@ -32,6 +32,7 @@ import math
 import os
 import pathlib
 import signal
+import sys
 import threading
 import time
 import traceback
@@ -141,6 +142,13 @@ def _key(params: dict, varied) -> str:
     return "".join(c if c.isalnum() or c in "=.-_+" else "-" for c in text)[:80]
 
 
+def _folder(parent: pathlib.Path, key: str, digest: str) -> pathlib.Path:
+    """A run's or tablet's folder, <key>-<digest>: the one already there with this digest, whatever
+    its key (which names what varies in the command that made it), so that a narrower command
+    finds what an earlier one ran instead of running it again."""
+    return next(iter(sorted(parent.glob(f"*-{digest}"))), parent / f"{key}-{digest}")
+
+
 @dataclasses.dataclass
 class Run:
     """One compression of a sweep: its folder, its tablet's folder, its parameters."""
@@ -182,11 +190,11 @@ def plan(out, runs: list[dict], tablet_folder=None, prepare=None) -> list[Run]:
             tab_params = {k: full[k] for k in tab}
             key = _key(tab, [k for k in tab if k in varied or f"tablet.{k}" in varied]) or "tablet"
             ident = {"tablet": _tablet.identity_params(full)}
-            folder = out / "tablets" / f"{key}-{_hash(ident['tablet'])}"
+            folder = _folder(out / "tablets", key, _hash(ident["tablet"]))
         full_com = dataclasses.asdict(compression.CompressionParams(**com))  # checked now
         key = _key(params, [k for k in varied if k in params])
-        plans.append(Run(key, out / "runs" / f"{key}-{_hash({**ident, **compression.identity(full_com)})}", folder, tab_params, com,
-                         {**params, **{k: v for k, v in prepare.items() if k not in params}}))
+        plans.append(Run(key, _folder(out / "runs", key, _hash({**ident, **compression.identity(full_com)})), folder,
+                         tab_params, com, {**params, **{k: v for k, v in prepare.items() if k not in params}}))
     return plans
 
 
@@ -312,6 +320,11 @@ def run(out, runs=None, tablet=None, prepare=None, grid=None, zipped=None, rows=
         _tablet.load_tablet(tablet)  # a missing or unfinished tablet: refused before anything runs
     with _lock(out):
         _save_plan(out, plans)
+        planned = {r.folder.name for r in plans}
+        earlier = [d for d in (out / "runs").glob("*") if d.is_dir() and d.name not in planned]
+        if earlier and progress:
+            print(f"healdem sweep: {len(earlier)} run(s) of earlier commands in {out / 'runs'} are not in this "
+                  "command's table (sweep.csv); a command naming them again brings them back", file=sys.stderr)
         return _execute(out, plans, workers, scheduler, progress, checkpoint_s)
 
 

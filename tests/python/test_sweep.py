@@ -246,3 +246,16 @@ def test_the_time_left_counts_from_a_run_s_last_checkpoint(tmp_path):
     (tmp_path / "r" / "result.partial").mkdir(parents=True)
     (tmp_path / "r" / "result.partial" / "progress.json").write_text('{"steps_done": 1234}')
     assert sweep._steps_done(run) == 1234.0
+
+
+def test_a_narrower_command_reuses_the_earlier_runs_and_says_which_it_leaves_out(tmp_path, capsys):
+    """A command with one value where an earlier one had two names its folders otherwise (nothing
+    varies): it still finds the run done, and says that the other stays out of its table."""
+    sweep.run(tmp_path, prepare=TINY, grid={"alpha": [0.5, 0.9]}, fixed=RUN, workers=1, progress=False)
+    done = {f: f.stat().st_mtime_ns for f in tmp_path.glob("runs/*/result/summary.json")}
+    narrower = sweep.run(tmp_path, prepare=TINY, grid={"alpha": [0.5]}, fixed=RUN, workers=1)
+    assert len(narrower) == 1 and len(list((tmp_path / "runs").iterdir())) == 2  # no new run folder
+    assert "1 run(s) of earlier commands" in capsys.readouterr().err
+    again = sweep.run(tmp_path, prepare=TINY, grid={"alpha": [0.5, 0.9]}, fixed=RUN, workers=1, progress=False)
+    assert len(again) == 2 and (again["status"] == "done").all()
+    assert {f: f.stat().st_mtime_ns for f in tmp_path.glob("runs/*/result/summary.json")} == done  # nothing rerun

@@ -48,6 +48,8 @@ TABLET_FIELDS = tuple(f.name for f in dataclasses.fields(_tablet.TabletParams))
 COMPRESSION_FIELDS = tuple(f.name for f in dataclasses.fields(compression.CompressionParams))
 SUMMARY_COLUMNS = ("sigma_max_over_sigma0", "strain_at_peak", "elastic_slope", "xi_max", "healing_events",
                    "detections", "healed_particles", "steps", "time_step", "wall_clock_s", "ms_per_step", "version")
+# Counts, written as integers even where a run has none yet (the table in memory keeps floats, NaN there).
+COUNT_COLUMNS = ("healing_events", "detections", "healed_particles", "steps")
 
 
 class SweepFailed(RuntimeError):
@@ -534,8 +536,9 @@ def write_table(out, plans):
     varied = [k for k in names if k in plans[0].params and len({json.dumps(r.get(k)) for r in rows}) > 1]
     params = varied + [k for k in names if k in plans[0].params and k not in varied]
     table = pd.DataFrame(rows, columns=params + [k for k in names if k not in params])
+    written = table.astype({c: "Int64" for c in COUNT_COLUMNS if c in table})
     with atomic_path(out / "sweep.csv") as tmp:
-        table.to_csv(tmp, index=False)
+        written.to_csv(tmp, index=False)
     return table
 
 

@@ -1,6 +1,7 @@
 """Sweeps (healdem.sweep, `python3 -m healdem sweep`): the runs a grid, zipped lists or a table
 make, tablets shared, resumption after a kill, a failing run reported while the others finish,
 Ctrl-C, the Dask path, the table. Tiny tablets and runs."""
+import csv
 import json
 import os
 import signal
@@ -98,6 +99,9 @@ def test_a_failing_run_is_reported_while_the_others_finish(tmp_path):
                   fixed={**RUN, "healing": "local"}, workers=2, progress=False)
     table = healdem.load_sweep(tmp_path)
     assert list(table["status"]) == ["done", "failed", "done"]
+    with open(tmp_path / "sweep.csv") as f:  # counts written as integers, a failed run's left empty
+        written = list(csv.DictReader(f))
+    assert written[0]["steps"].isdigit() and written[1]["steps"] == ""
     assert "dt = 1 µs is invalid" in table["error"][1]
     assert len(e.value.failed) == 1 and str(e.value.failed[0]).endswith(table["folder"][1])
     status = json.loads((tmp_path / table["folder"][1] / "status.json").read_text())

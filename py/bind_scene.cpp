@@ -108,11 +108,20 @@ std::string sceneRepr(const Scene& s) {
     return r.str();
 }
 
+// A path argument as Python's file functions take it (str, bytes or os.PathLike), its TypeError
+// for anything else.
+std::string fsPath(const py::object& path) {
+    const py::module_ os = py::module_::import("os");
+    return os.attr("fsdecode")(os.attr("fspath")(path)).cast<std::string>();
+}
+
 py::dict timeStepDict(const TimeStepInfo& t) {
     py::dict d;
     d["tc"] = t.tc;
     d["dt_stable"] = t.dtStable;
     d["dt_recommended"] = t.dtRecommended;
+    d["recommended_by"] = t.recommendedBy;
+    d["relax_time"] = t.relaxTime;
     d["stiffest"] = t.stiffest;
     d["growth_time"] = t.growthTime;
     d["steepest"] = t.steepest;
@@ -166,7 +175,7 @@ Build with the static constructors; call it with a time to evaluate.)doc");
         .value("TABLE", Schedule::Kind::Table);
     py_fields::bind<Schedule>(schedule, "Schedule");
     // Which fields mean something depends on the kind: the repr says the function.
-    schedule.def("__repr__", [](const Schedule& s) { return "Schedule(" + s.describe() + ")"; });
+    schedule.def("__repr__", [](const Schedule& s) { return "Schedule(" + s.describe() + ")"; }, py::prepend());
 
     // Wall modes (the Wall class itself is bound with the contact law).
     auto wall = py::class_<Wall>(py::reinterpret_borrow<py::object>(m.attr("Wall")));
@@ -511,12 +520,12 @@ of touching contacts. healdem.measure.network_time_step is the same by numpy.)do
             if (!s.running()) s.effects = deriveEffects(s);  // inside a run its effects stand
             return timeStepDict(estimateTimeStep(s));
         }, "tc, the stability bound and the recommended dt from the stiffest reachable branch")
-        .def("save", [](const Scene& s, const std::string& path) { saveState(s, path); }, py::arg("path"),
-             "write the complete state, atomically")
+        .def("save", [](const Scene& s, const py::object& path) { saveState(s, fsPath(path)); }, py::arg("path"),
+             "write the complete state, atomically (path: str or os.PathLike)")
         .def_static(
             "load",
-            [](const std::string& path) {
-                std::shared_ptr<Scene> s = loadState(path);
+            [](const py::object& path) {
+                std::shared_ptr<Scene> s = loadState(fsPath(path));
                 s->log = printMessage;
                 return s;
             },

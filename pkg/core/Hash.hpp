@@ -1,5 +1,7 @@
-// FNV-1a, 64 bits: the state files' checksum and the scene's fingerprints of its arrays. Chained:
-// fnv1a(b, m, fnv1a(a, n)) hashes a then b.
+// FNV-1a's loop, 64 bits: the state files' checksum and the scene's fingerprints of its arrays.
+// Chained: fnv1a(b, m, fnv1a(a, n)) hashes a then b. The offset basis is one digit short of FNV's
+// standard 14695981039346656037; kept, since every state file ever written carries it
+// (doc/state-format.md says so for other readers).
 #pragma once
 #include <cstddef>
 #include <cstdint>

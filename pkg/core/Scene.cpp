@@ -34,8 +34,10 @@ int Scene::addMaterial(const Material& m) {
 std::size_t Scene::addSpheres(const std::vector<Vector3r>& pos, const std::vector<Real>& radii, int mat,
                               const std::vector<Vector3r>& vel) {
     refuseWhileRunning(*this, "add_spheres");
+    if (materials.empty())
+        throw std::invalid_argument("add_spheres: the scene has no material yet; call add_material first");
     if (mat < 0 || mat >= static_cast<int>(materials.size()))
-        invalid("material", mat, "the index of an added material (0.." + std::to_string(materials.size()) + ")");
+        invalid("material", mat, "the index of an added material (0.." + std::to_string(materials.size() - 1) + ")");
     if (radii.size() != pos.size())
         throw std::invalid_argument("radii: got " + std::to_string(radii.size()) + " values for " +
                                     std::to_string(pos.size()) + " positions");
@@ -240,11 +242,12 @@ void Scene::startRun() {
     checkEngineOrder();
     effects = deriveEffects(*this);
     if (dt == 0) {  // the scene's own: fixed now, for every later run
-        dt = estimateTimeStep(*this).dtRecommended;
+        const TimeStepInfo ts = estimateTimeStep(*this);
+        dt = ts.dtRecommended;
         if (std::isinf(dt))
             throw std::invalid_argument("dt: no engine of the list bounds the time step (an InteractionLoop does): "
                                         "set scene.dt");
-        say("healdem: dt = " + withUnit(dt, "µs") + " (the recommended dt: tc/100 of the lightest sphere pair)");
+        say("healdem: dt = " + withUnit(dt, "µs") + " (the recommended dt: " + ts.recommendedBy + ")");
     }
     sizeHistory();
     setDefaultWallMasses();
@@ -354,6 +357,12 @@ void Scene::checkEngineOrder() const {
             if (engines[k]->name() == kind) return static_cast<long>(k);
         return -1L;
     };
+    for (std::size_t a = 0; a < engines.size(); ++a)
+        for (std::size_t b = a + 1; b < engines.size(); ++b)
+            if (engines[a] == engines[b])
+                throw std::invalid_argument("engines: the same " + engines[a]->name() + " is at places " +
+                                            std::to_string(a) + " and " + std::to_string(b) +
+                                            " of the list; it would act twice a step (give each place its own engine)");
     for (const char* kind : {"ForceResetter", "Collider", "InteractionLoop", "BackgroundDamping", "WallController",
                              "NewtonIntegrator", "HealingEngine", "EnergyTracker"})
         if (count(kind) > 1)
@@ -381,6 +390,14 @@ void Scene::checkEngineOrder() const {
     order(loop, controller, "InteractionLoop", "WallController", "the walls would move on last step's loads");
     order(loop, healing, "InteractionLoop", "HealingEngine", "it detects damage from the forces of the step");
     order(newton, energy, "NewtonIntegrator", "EnergyTracker", "it needs the step's new velocities");
+    for (const Wall& w : walls)
+        if (w.mode == WallMode::Fixed && w.velocity != 0) {
+            std::ostringstream m;
+            m << "wall " << w.name() << ": velocity = " << w.velocity << " mm/µs, but the wall is fixed, which does not "
+              << "move (its contacts would feel a motion that never happens); set its velocity to 0, or move it with "
+              << "set_motion or set_pressure";
+            throw std::invalid_argument(m.str());
+        }
     for (const Wall& w : walls)
         if (w.mode != WallMode::Fixed && controller < 0)
             throw std::invalid_argument("engines: wall " + w.name() + " is " +

@@ -12,6 +12,7 @@ namespace healdem {
 TimeStepInfo estimateTimeStep(std::vector<Oscillator> branches) {
     using Kind = Oscillator::Kind;
     TimeStepInfo info;
+    std::string tcOf, relaxOf;
     for (const Oscillator& o : branches) {
         if (!(o.m12 > 0)) continue;
         if (o.kind == Kind::Adhesive) {
@@ -26,16 +27,32 @@ TimeStepInfo estimateTimeStep(std::vector<Oscillator> branches) {
             const Real omega = std::sqrt(o.k / o.m12);
             const Real zeta = o.gamma / (2 * std::sqrt(o.k * o.m12));
             stable = 2 / omega * (std::sqrt(1 + zeta * zeta) - zeta);
-            if (o.kind == Kind::Normal) info.tc = std::min(info.tc, kPi / omega);
+            if (o.kind == Kind::Normal && kPi / omega < info.tc) {
+                info.tc = kPi / omega;
+                tcOf = o.what;
+            }
         } else if (o.gamma > 0) {
             stable = 2 * o.m12 / o.gamma;  // v (1 - γ Δt/m): |1 - γ Δt/m| < 1
+            // Stable up to 2 m/γ, but resolved only well below m/γ (at m/γ a step stops the
+            // motion dead): a hundredth of it, as tc/100 for a contact.
+            if (o.m12 / o.gamma < info.relaxTime) {
+                info.relaxTime = o.m12 / o.gamma;
+                relaxOf = o.what;
+            }
         }
         if (stable < info.dtStable) {
             info.dtStable = stable;
             info.stiffest = o.what;
         }
     }
-    info.dtRecommended = std::min(info.tc / 100, info.dtStable / 2);
+    info.dtRecommended = std::min({info.tc / 100, info.dtStable / 2, info.relaxTime / 100});
+    if (info.dtRecommended == info.tc / 100) {
+        info.recommendedBy = "tc/100 of " + tcOf;
+    } else if (info.dtRecommended == info.dtStable / 2) {
+        info.recommendedBy = "half the stability bound set by " + info.stiffest;
+    } else {
+        info.recommendedBy = "a hundredth of the time constant m/γ of " + relaxOf;
+    }
     info.branches = std::move(branches);
     return info;
 }

@@ -38,7 +38,9 @@ struct TimeStepInfo {
     std::string stiffest;       // the branch that sets it
     Real growthTime = kInf;     // sqrt(m12/k'c) of the steepest adhesive branch [µs] (inf: none)
     std::string steepest;       // that branch
-    Real dtRecommended = kInf;  // min(tc/100, dtStable/2): the default dt [µs]
+    Real relaxTime = kInf;      // m12/γ of the fastest pure dashpot (a damping's time constant) [µs]
+    Real dtRecommended = kInf;  // min(tc/100, dtStable/2, relaxTime/100): the default dt [µs]
+    std::string recommendedBy;  // which of the three sets it
     std::vector<Oscillator> branches;
 };
 

@@ -23,19 +23,21 @@ Multiply a healdem value by the factor to get SI; divide an SI value by it to ge
 """
 from __future__ import annotations
 
+# Literal powers of ten, not products of the base factors: LENGTH / TIME is 1000.0000000000001 in
+# floating point, which would turn a YADE stiffness of 2.5e6 N/m into 2.4999999999999996 mg/µs².
 LENGTH = 1e-3
 MASS = 1e-6
 TIME = 1e-6
-VELOCITY = LENGTH / TIME                   # 1e3
-ANGULAR_VELOCITY = 1 / TIME                # 1e6
-ACCELERATION = LENGTH / TIME**2            # 1e9
-DENSITY = MASS / LENGTH**3                 # 1e3
-FORCE = MASS * LENGTH / TIME**2            # 1e3
-TORQUE = FORCE * LENGTH                    # 1
-ENERGY = TORQUE                            # 1
-STIFFNESS = FORCE / LENGTH                 # 1e6
-VISCOSITY = FORCE / VELOCITY               # 1
-STRESS = FORCE / LENGTH**2                 # 1e9
+VELOCITY = 1e3
+ANGULAR_VELOCITY = 1e6
+ACCELERATION = 1e9
+DENSITY = 1e3
+FORCE = 1e3
+TORQUE = 1.0
+ENERGY = 1.0
+STIFFNESS = 1e6
+VISCOSITY = 1.0
+STRESS = 1e9
 
 FACTORS = {"length": LENGTH, "mass": MASS, "time": TIME, "velocity": VELOCITY,
            "angular_velocity": ANGULAR_VELOCITY, "acceleration": ACCELERATION, "density": DENSITY,

@@ -256,3 +256,61 @@ def test_state_file_without_the_optional_settled_field_loads(state_file):
     assert back.n == 1728 and back.step == 20
     back.log = None
     back.run(5)
+
+
+def test_one_engine_object_twice_in_the_list_is_refused():
+    s = two_spheres(0.0101)
+    r = healdem.Recorder(interval=10)
+    s.engines = list(s.engines) + [r, r]  # two Recorders are fine; one Recorder twice records every row twice
+    with pytest.raises(ValueError, match=r"the same Recorder is at places \d+ and \d+ of the list; it would act twice"):
+        s.run(1)
+
+
+def test_a_fixed_wall_given_a_velocity_is_refused():
+    """A fixed wall does not move: a velocity on it would drive its contacts' dashpots (and the
+    relative velocity of their friction) with a motion that never happens."""
+    s = lattice_in_box(2)
+    s.engines = engines()
+    s.wall("x-").velocity = 0.1
+    with pytest.raises(ValueError, match=r"wall x-: velocity = 0.1 mm/µs, but the wall is fixed, which does not move"):
+        s.run(1)
+    s.wall("x-").velocity = 0.0
+    s.run(1)
+
+
+def test_a_damping_alone_sets_a_default_dt_that_resolves_its_decay():
+    """Stable up to 2 m/γ, a dashpot alone is resolved only well below m/γ (at m/γ one step stops
+    the sphere dead): the default dt is a hundredth of it, and the speed decays as exp(-γ t / m)."""
+    s = healdem.Scene()
+    s.log = None
+    s.add_material(healdem.HealMat(kc=0, mu=0))
+    s.add_spheres(np.zeros((1, 3)), [0.005], velocities=np.array([[0.1, 0, 0]]))
+    s.engines = [healdem.ForceResetter(), healdem.BackgroundDamping(), healdem.NewtonIntegrator()]
+    info = s.time_step()
+    tau = s.mass[0] / healdem.BackgroundDamping().gamma_b
+    assert info["dt_recommended"] == pytest.approx(tau / 100, rel=1e-12)
+    assert "a hundredth of the time constant m/γ of background damping gamma_b" in info["recommended_by"]
+    s.run(100)  # one time constant
+    assert s.vel[0, 0] == pytest.approx(0.1 * math.exp(-1), rel=0.01)
+    assert any("the recommended dt: a hundredth of the time constant" in m for m in s.messages)
+
+
+def test_a_sphere_needs_an_added_material_and_the_range_says_which():
+    with pytest.raises(ValueError, match="the scene has no material yet; call add_material first"):
+        healdem.Scene().add_spheres(np.zeros((1, 3)), [0.005])
+    s = healdem.Scene()
+    s.add_material(healdem.HealMat())
+    with pytest.raises(ValueError, match=r"material = 5 is invalid: must be the index of an added material \(0..0\)"):
+        s.add_spheres(np.zeros((1, 3)), [0.005], material=5)
+
+
+def test_state_files_take_path_objects(tmp_path):
+    s = two_spheres(0.0101)
+    s.save(tmp_path / "s.hdem")
+    assert healdem.Scene.load(tmp_path / "s.hdem").n == s.n
+    with pytest.raises(TypeError, match="expected str, bytes or os.PathLike object, not int"):
+        s.save(3)
+
+
+def test_a_schedule_says_its_function():
+    assert repr(healdem.Schedule.cosine_ramp(0, 0.5, 0, 0.02)) == "Schedule(cosine ramp 0 -> 0.5 over [0, 0.02])"

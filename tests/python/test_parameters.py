@@ -103,3 +103,18 @@ def test_a_healmat_field_without_a_yade_mapping_fails_loudly(monkeypatch):
     monkeypatch.setattr(parameters, "names", lambda cls: table + ("cohesion_length",) if cls == "HealMat" else ())
     with pytest.raises(NotImplementedError, match="cohesion_length"):
         yade._healmat("LudingMat", **mapped)
+
+
+def test_the_unit_factors_are_the_exact_powers_of_ten_of_their_dimensions():
+    """mm, mg, µs against SI: each factor is its dimension's product of the base factors (to a
+    rounding), held as the literal power of ten, so that round SI values convert to round ones."""
+    from healdem import units
+
+    L, M, T = units.LENGTH, units.MASS, units.TIME
+    dims = {"velocity": L / T, "angular_velocity": 1 / T, "acceleration": L / T**2, "density": M / L**3,
+            "force": M * L / T**2, "torque": M * L**2 / T**2, "energy": M * L**2 / T**2, "stiffness": M / T**2,
+            "viscosity": M / T, "stress": M / (L * T**2)}
+    for name, product in dims.items():
+        factor = units.FACTORS[name]
+        assert abs(factor - product) <= 4e-16 * factor and factor == float(f"{factor:.0e}"), name
+    assert units.from_si(2.5e6, "stiffness") == 2.5 and units.from_si(2000.0, "density") == 2.0

@@ -282,10 +282,14 @@ void Scene::setDefaultWallMasses() {
 void Scene::checkWallMotion() const {
     // A prescribed motion must start where the wall stands, or the wall would jump in one step
     // (with the velocity of that jump entering its contacts). A run that ends leaves a moving
-    // wall exactly at x(time), so continuing runs pass.
+    // wall exactly at x(time), so continuing runs pass. A fixed wall has no velocity.
     Real aMean = 0;
     for (Real a : particles.radius) aMean += a / static_cast<Real>(particles.size());
     for (const Wall& w : walls) {
+        if (w.mode == WallMode::Fixed && w.velocity != 0)  // its contacts would feel a motion that never happens
+            throw std::invalid_argument("wall " + w.name() + ": velocity = " + withUnit(w.velocity, "mm/µs") +
+                                        ", but the wall is fixed, which does not move; set its velocity to 0, or "
+                                        "move it with set_motion or set_pressure");
         if (w.mode != WallMode::Motion) continue;
         const Real x = w.motion(time);
         if (std::abs(x - w.position) > 1e-6 * aMean)
@@ -390,14 +394,6 @@ void Scene::checkEngineOrder() const {
     order(loop, controller, "InteractionLoop", "WallController", "the walls would move on last step's loads");
     order(loop, healing, "InteractionLoop", "HealingEngine", "it detects damage from the forces of the step");
     order(newton, energy, "NewtonIntegrator", "EnergyTracker", "it needs the step's new velocities");
-    for (const Wall& w : walls)
-        if (w.mode == WallMode::Fixed && w.velocity != 0) {
-            std::ostringstream m;
-            m << "wall " << w.name() << ": velocity = " << w.velocity << " mm/µs, but the wall is fixed, which does not "
-              << "move (its contacts would feel a motion that never happens); set its velocity to 0, or move it with "
-              << "set_motion or set_pressure";
-            throw std::invalid_argument(m.str());
-        }
     for (const Wall& w : walls)
         if (w.mode != WallMode::Fixed && controller < 0)
             throw std::invalid_argument("engines: wall " + w.name() + " is " +

@@ -83,6 +83,9 @@ std::shared_ptr<Particles> Scene::viewAnchor() {
 
 void Scene::setBox(const Vector3r& lo, const Vector3r& hi, Real mu, Real kc) {
     refuseWhileRunning(*this, "set_box");
+    if (cell.enabled)  // refused here, not at every later run: nothing would undo the cell
+        throw std::invalid_argument("set_box: the scene is periodic (set_periodic), and walls and a periodic cell "
+                                    "cannot be combined; make a new Scene for a box");
     requireFinite("box lo", lo, "mm");
     requireFinite("box hi", hi, "mm");
     std::vector<Wall> fresh;
@@ -121,6 +124,9 @@ Wall& Scene::wall(const std::string& name) {
 
 void Scene::setPeriodic(const Vector3r& size) {
     refuseWhileRunning(*this, "set_periodic");
+    if (!walls.empty())  // refused here, not at every later run: nothing would remove the walls
+        throw std::invalid_argument("set_periodic: the scene has walls (set_box), and walls and a periodic cell "
+                                    "cannot be combined; make a new Scene for a periodic cell");
     for (int a = 0; a < 3; ++a) requirePositive(std::string("periodic cell size[") + "xyz"[a] + "]", size[a], "mm");
     cell.enabled = true;
     cell.size = size;

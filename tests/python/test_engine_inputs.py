@@ -314,3 +314,17 @@ def test_state_files_take_path_objects(tmp_path):
 
 def test_a_schedule_says_its_function():
     assert repr(healdem.Schedule.cosine_ramp(0, 0.5, 0, 0.02)) == "Schedule(cosine ramp 0 -> 0.5 over [0, 0.02])"
+
+
+def test_walls_and_a_periodic_cell_are_refused_at_the_second_call():
+    """Either call after the other is refused at once (before, every later run was, with no call
+    to undo the first): a scene has a box of walls or a periodic cell."""
+    s = healdem.Scene()
+    s.set_periodic([0.03] * 3)
+    with pytest.raises(ValueError, match=r"set_box: the scene is periodic \(set_periodic\).*make a new Scene"):
+        s.set_box([0, 0, 0], [0.03] * 3)
+    s = healdem.Scene()
+    s.set_box([0, 0, 0], [0.03] * 3)
+    with pytest.raises(ValueError, match=r"set_periodic: the scene has walls \(set_box\).*make a new Scene"):
+        s.set_periodic([0.03] * 3)
+    s.set_box([0, 0, 0], [0.04] * 3)  # a box again replaces the box

@@ -39,12 +39,6 @@ def identity(params: dict) -> dict:
     return tablet_module.identity_params(params, ADDED)
 
 
-def _differences(theirs: dict, mine: dict) -> dict:
-    """The parameters in which two compressions differ, as {name: (theirs, these)}."""
-    a, b = {**ADDED, **theirs}, {**ADDED, **mine}  # a field added since has there its earlier value
-    return {k: (a.get(k), b.get(k)) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)}
-
-
 @dataclasses.dataclass(frozen=True)
 class CompressionParams:
     """Every parameter of a compression (units mm, mg, µs)."""
@@ -197,9 +191,10 @@ def _check_run(s, ref, p: CompressionParams) -> list[str]:
                          "give a smaller strain or a larger a_cos")
     ts = s.time_step()
     if s.dt > ts["dt_stable"] and p.dt_tc:
+        limit = ts["dt_stable"] / ts["tc"]
         raise ValueError(f"dt_tc = {p.dt_tc:g} is invalid: it gives dt = {s.dt:g} µs, above this tablet's stability "
-                         f"bound {ts['dt_stable']:.4g} µs = {ts['dt_stable'] / ts['tc']:.3g} tc (set by "
-                         f"{ts['stiffest']}); give dt_tc < {ts['dt_stable'] / ts['tc']:.3g} (0.05 is the fast preset's)")
+                         f"bound {ts['dt_stable']:.4g} µs = {limit:.3g} tc (set by {ts['stiffest']}); give dt_tc < "
+                         f"{limit:.3g} (0.05 is the fast preset's)")
     if s.dt > ts["dt_stable"]:
         raise ValueError(f"dt = {s.dt:g} µs is invalid: above this tablet's stability bound {ts['dt_stable']:.4g} µs "
                          f"(set by {ts['stiffest']}); give dt <= {ts['dt_recommended']:.3g} µs (the recommended), "
@@ -209,7 +204,7 @@ def _check_run(s, ref, p: CompressionParams) -> list[str]:
     log, s.log = s.log, None
     s.start()
     s.log = log
-    return [m for m in s.messages if m.startswith("WARNING")]
+    return tablet_module.start_warnings(s)
 
 
 def _run_info(work: pathlib.Path):
@@ -260,8 +255,9 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
         series, summary = load_results(out)
         theirs = summary["params"]
         if identity(theirs.get("compression") or {}) != identity(mine):
-            raise ValueError(f"{out} holds a compression with other parameters (theirs, these): "
-                             f"{_differences(theirs.get('compression') or {}, mine)}; give another --out")
+            diff = tablet_module.param_differences(theirs.get("compression") or {}, mine, ADDED)
+            raise ValueError(f"{out} holds a compression with other parameters (theirs, these): {diff}; "
+                             "give another --out")
         if theirs.get("tablet_sha256") is None:
             raise ValueError(f"{out} holds a compression that does not record its tablet's content (an older "
                              "healdem's): it cannot be told apart from one of another tablet; give another --out")
@@ -278,8 +274,8 @@ def _compress(tablet, out, threads, progress, checkpoint_s, vtk_every, **params)
     info = _run_info(work)
     same = info is not None and identity(info["params"]) == identity(mine)
     if info is not None and (not same or info.get("tablet_sha256") != ident["sha256"]):
-        what = (f"other parameters (theirs, these): {_differences(info['params'], mine)}" if not same
-                else f"another tablet ({info.get('tablet_folder')})")
+        what = (f"other parameters (theirs, these): {tablet_module.param_differences(info['params'], mine, ADDED)}"
+                if not same else f"another tablet ({info.get('tablet_folder')})")
         raise ValueError(f"{work} holds an interrupted compression with {what}; remove it or give the same "
                          "tablet and parameters to resume it")
     log = []

@@ -178,6 +178,18 @@ class TabletParams:
 ADDED = {"relax_quiet": 0.0, "energy": False}
 
 
+def param_differences(theirs: dict, mine: dict, added: dict = ADDED) -> dict:
+    """The parameters in which two runs differ, {name: (theirs, these)}; a field of `added` that
+    `theirs` lacks (written before it existed) counts at its earlier behaviour's value."""
+    a, b = {**added, **theirs}, {**added, **mine}
+    return {k: (a.get(k), b.get(k)) for k in dict.fromkeys([*b, *a]) if a.get(k) != b.get(k)}
+
+
+def start_warnings(s) -> list[str]:
+    """The warnings of a scene's last run start (a coarse dt, a coarsely resolved adhesive branch)."""
+    return [m for m in s.messages if m.startswith("WARNING")]
+
+
 def identity_params(params: dict, added: dict = ADDED) -> dict:
     """`params` without the fields of `added` (the tablet's ADDED, or the compression's) at their
     earlier behaviour's value."""
@@ -298,9 +310,8 @@ class _Folder:
         if path.exists():
             # A field added since the folder's healdem wrote it (ADDED) has there the value that
             # kept the preparation as it was; any other missing field is a difference.
-            theirs = {**ADDED, **read_json(path)["params"]}
-            if theirs != mine:
-                diff = {k: (theirs.get(k), v) for k, v in mine.items() if theirs.get(k) != v}
+            diff = param_differences(read_json(path)["params"], mine)
+            if diff:
                 progress = read_json(self.dir / "progress.json") if (self.dir / "progress.json").exists() else {}
                 if not progress.get("failed"):
                     raise ValueError(f"{self.dir} holds a preparation with other parameters (theirs, these): "
@@ -309,7 +320,7 @@ class _Folder:
                 # unstable stage) would stop there again: its corrected rerun starts afresh in its
                 # folder, which loses only what it wrote (its stages, checkpoints and series; the log stays).
                 names = [st.name for st in STAGES]
-                for f in [*(self.dir / f"{n}.hdem" for n in names), *(self.checkpoint(n) for n in names),
+                for f in [*(self.state(n) for n in names), *(self.checkpoint(n) for n in names),
                           *(self.dir / f"series_{n}.csv{z}" for n in names for z in ("", ".gz")),
                           self.dir / "stages.csv", self.dir / "progress.json", path]:
                     f.unlink(missing_ok=True)
@@ -351,10 +362,9 @@ class _Folder:
 
 
 def _log_warnings(folder, s, stage, progress):
-    """The warnings of a stage's run start (a coarse dt, a coarsely resolved adhesive branch) in log.txt."""
-    for m in s.messages:
-        if m.startswith("WARNING"):
-            folder.log(f"{stage.name}: {m}", echo=progress)
+    """The warnings of a stage's run start in log.txt."""
+    for m in start_warnings(s):
+        folder.log(f"{stage.name}: {m}", echo=progress)
 
 
 def _recorder(s):
